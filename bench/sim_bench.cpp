@@ -1,0 +1,102 @@
+// ns per simulated sample: the library (metrics on) against a minimal
+// hand-written scalar loop of the same equations, built into this binary.
+//
+//   build/bin/usv-bench --benchmark_filter=Sample --benchmark_repetitions=5
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "sim/simulation.hpp"
+
+namespace {
+
+// The same sampled-data loop as sim/ (plant, quantizers, DSC filter, ESO,
+// control law, and the auxiliary design on true states), written out once in
+// scalars with no metrics and no Sample record. Returns psi at the end.
+double hand_loop(const usv::Params& p, long long steps) {
+  const double K = p.K, T = p.T, a = p.a, chi = p.chi;
+  const double c1 = p.c1, c2 = p.c2, vs = p.varsigma, eps = p.epsilon, h = p.dt;
+  const double a1 = -1 / T, a2 = -a / T, b = K / T;
+  auto Q = [chi](double s) { return chi * std::floor(s / chi + 0.5); };
+  double psi = p.psi0, r = p.r0;
+  double al = 0, z1 = 0, z2 = 0, z3 = 0;   // quantized design
+  double ab = 0, w1 = 0, w2 = 0, w3 = 0;   // auxiliary design
+  {
+    const double x1d = 0, x1dd = 0.5;
+    al = -c1 * (Q(psi) - x1d) + x1dd;
+    ab = -c1 * (psi - x1d) + x1dd;
+  }
+  for (long long k = 0; k < steps; ++k) {
+    const double t = static_cast<double>(k) * h;
+    const double x1d = 5 * std::sin(t / 10), x1dd = 0.5 * std::cos(t / 10);
+    const double qp = Q(psi), qr = Q(r);
+    const double xb = -c1 * (qp - x1d) + x1dd;
+    const double tau = (-z3 + (xb - al) / vs - c2 * (qr - al)) / b;
+    const double u = Q(tau);
+    const double xbb = -c1 * (psi - x1d) + x1dd;
+    const double taub = (-w3 + (xbb - ab) / vs - c2 * (r - ab)) / b;
+    // RK4 over the 10 states; all inputs held.
+    double x[10] = {psi, r, al, z1, z2, z3, ab, w1, w2, w3};
+    double k1[10], k2[10], k3[10], k4[10], y[10];
+    auto f = [&](const double* s, double* d) {
+      d[0] = s[1];
+      d[1] = a1 * s[1] + a2 * s[1] * s[1] * s[1] + b * u;
+      d[2] = (xb - s[2]) / vs;
+      double e = qp - s[3];
+      d[3] = s[4] + 3 * e / eps;
+      d[4] = s[5] + b * tau + 3 * e / (eps * eps);
+      d[5] = e / (eps * eps * eps);
+      d[6] = (xbb - s[6]) / vs;
+      e = psi - s[7];
+      d[7] = s[8] + 3 * e / eps;
+      d[8] = s[9] + b * taub + 3 * e / (eps * eps);
+      d[9] = e / (eps * eps * eps);
+    };
+    f(x, k1);
+    for (int i = 0; i < 10; ++i) y[i] = x[i] + h / 2 * k1[i];
+    f(y, k2);
+    for (int i = 0; i < 10; ++i) y[i] = x[i] + h / 2 * k2[i];
+    f(y, k3);
+    for (int i = 0; i < 10; ++i) y[i] = x[i] + h * k3[i];
+    f(y, k4);
+    for (int i = 0; i < 10; ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    psi = x[0], r = x[1], al = x[2], z1 = x[3], z2 = x[4], z3 = x[5];
+    ab = x[6], w1 = x[7], w2 = x[8], w3 = x[9];
+  }
+  return psi;
+}
+
+constexpr long long kSamples = 100'000;  // paper scenario 1: 100 s at dt = 0.001
+
+void BM_SampleHandLoop(benchmark::State& state) {
+  usv::Params p;  // paper scenario 1
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(p);  // keep the compiler from folding the whole run
+    benchmark::DoNotOptimize(hand_loop(p, kSamples));
+  }
+  state.SetItemsProcessed(state.iterations() * kSamples);
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kSamples),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_SampleLibrary(benchmark::State& state) {
+  const usv::Params p;  // paper scenario 1, metrics always on
+  for (auto _ : state) {
+    usv::Simulation sim(p);
+    for (long long k = 0; k < kSamples; ++k) sim.step();
+    benchmark::DoNotOptimize(sim.sample().psi);
+    benchmark::DoNotOptimize(sim.metrics().executions_q_tau);
+  }
+  state.SetItemsProcessed(state.iterations() * kSamples);
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kSamples),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+BENCHMARK(BM_SampleHandLoop)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SampleLibrary)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

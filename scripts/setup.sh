@@ -1,0 +1,51 @@
+# Shared by ./scripts/demo and ./scripts/test: install what is missing, build.
+# Sourced, not run.
+set -euo pipefail
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+
+# Debian packages the build and the tests need.
+apt_packages=(g++ make cmake pkg-config libeigen3-dev libcpp-httplib-dev nlohmann-json3-dev
+              libosmesa6-dev libgtest-dev libbenchmark-dev libpng-dev)
+
+as_root() {
+  if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi
+}
+
+install_missing() {
+  local missing=()
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if [ ${#missing[@]} -gt 0 ]; then
+    echo "setup: installing ${missing[*]}"
+    as_root apt-get update -qq
+    as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  fi
+}
+
+# Node.js and npm for the dashboard's libraries and the browser tests: the
+# machine's own if present, else Debian's (Node 18 on Debian 12).
+ensure_node() {
+  if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+    install_missing nodejs npm
+  fi
+}
+
+# Installs the dashboard's npm packages from the lock file (no browser download).
+npm_install() {
+  ensure_node
+  if [ ! -d "$repo/web/node_modules" ] || [ "$repo/web/package-lock.json" -nt "$repo/web/node_modules" ]; then
+    (cd "$repo/web" && npm ci --no-audit --no-fund --loglevel=error)
+    touch "$repo/web/node_modules"
+  fi
+}
+
+# build DIR [cmake args...]: configure once, then build everything.
+build() {
+  local dir=$1
+  shift
+  if [ ! -f "$dir/CMakeCache.txt" ]; then
+    cmake -S "$repo" -B "$dir" "$@" >/dev/null
+  fi
+  cmake --build "$dir" -j "$(nproc)"
+}

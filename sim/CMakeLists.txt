@@ -1,0 +1,8 @@
+# The pure simulation library: no I/O, threads, clocks, JSON or globals.
+add_library(usv_sim
+  params.cpp
+  metrics.cpp
+  simulation.cpp
+  lyapunov.cpp)
+target_include_directories(usv_sim PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(usv_sim PUBLIC Eigen3::Eigen PRIVATE usv_options)

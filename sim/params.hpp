@@ -1,0 +1,99 @@
+// Parameters of one simulation run, and the one table that describes them.
+//
+// The table (param_table()) is the only list of parameters in the project: the
+// CLI flags, the JSON API, GET /api/schema and the web sliders are all built
+// from it, and validate() is the only place that judges values.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace usv {
+
+// Desired-heading signal of the paper's section 3.
+enum class Scenario {
+  kPaper1,  // x1d = 5 sin(t/10)
+  kPaper2,  // x1d = sin(t/10) + cos(t/5)
+};
+
+// Which rudder command feeds the ESO's b*tau term (eq. 17).
+enum class EsoInput {
+  kTau,   // b*tau, as printed in eq. (17) (default)
+  kQTau,  // b*Q(tau), the command actually applied
+};
+
+struct Params {
+  Scenario scenario = Scenario::kPaper1;
+  double chi = 0.002;      // quantization step of Q(psi), Q(r), Q(tau) (eq. 3); 0 = none
+  double c1 = 1.5;         // heading-error gain (eq. 15)
+  double c2 = 2.0;         // yaw-rate-error gain (eq. 18)
+  double varsigma = 0.01;  // DSC filter time constant, s (eq. 16)
+  double epsilon = 0.01;   // ESO bandwidth parameter, s (eq. 17)
+  double K = 0.71;         // Norrbin gain, 1/s (eqs. 1-2)
+  double T = 0.32;         // Norrbin time constant, s (eqs. 1-2)
+  double a = 0.001;        // Norrbin nonlinearity coefficient (eqs. 1-2)
+  double psi0 = 5.0;       // initial heading, deg
+  double r0 = 2.0;         // initial yaw rate, deg/s
+  double dt = 0.001;       // sample period h of the sampled-data loop, s
+  double duration = 100.0; // batch run length, s
+  double omega_bias = 0.0;     // disturbance omega(t) = bias + amp sin(2 pi t / period)
+  double omega_amp = 0.0;
+  double omega_period = 10.0;  // s
+  double exec_delta = 0.01;    // send-on-delta threshold of the execution count
+  double settle_time = 10.0;   // tracking-error metrics use samples with t >= this, s
+  double rudder_limit = 0.0;       // |u| <= this, deg; 0 = off
+  double rudder_rate_limit = 0.0;  // |du/dt| <= this, deg/s; 0 = off
+  EsoInput eso_input = EsoInput::kTau;
+};
+
+enum class ParamType { kReal, kChoice };
+
+// One row of the parameter table. Choice parameters are read and written as
+// the index into `choices`.
+struct ParamSpec {
+  std::string_view key;
+  std::string_view unit;
+  std::string_view description;
+  ParamType type;
+  double min;
+  double max;
+  double step;
+  double default_value;
+  bool live;  // true: applied between two steps; false: takes effect on reset
+  std::span<const std::string_view> choices;
+  double (*get)(const Params&);
+  void (*set)(Params&, double);
+};
+
+// The table, in display order.
+std::span<const ParamSpec> param_table();
+
+// The row for `key`, or nullptr.
+const ParamSpec* find_param(std::string_view key);
+
+struct ParamError {
+  std::string key;      // the parameter at fault
+  std::string message;  // a sentence a student understands
+};
+
+// Every problem with `p`; empty when the parameters can be simulated.
+std::vector<ParamError> validate(const Params& p);
+
+// Sets `key` from its text form (a number, or a choice's name). On failure
+// returns the problem and leaves `p` unchanged. Range rules are validate()'s.
+std::optional<ParamError> set_param_from_text(Params& p, std::string_view key,
+                                              std::string_view text);
+
+// A choice parameter's value as its name; a real one via shortest round-trip.
+std::string param_value_text(const Params& p, const ParamSpec& spec);
+
+// Shortest text that reads back as the same double.
+std::string format_number(double v);
+
+// Index of `name` among `spec.choices`, if it is one.
+std::optional<int> choice_index(const ParamSpec& spec, std::string_view name);
+
+}  // namespace usv

@@ -1,0 +1,120 @@
+// The sampled-data quantized heading loop (NOTES.md, "Discretization").
+//
+// A Simulation owns every value that changes during a run; the parameters are
+// the only input. Per sample k, at t_k = k dt, step() reads in block-diagram order:
+//   1. sample and quantize:   Q(psi(t_k)), Q(r(t_k))                     (eq. 3)
+//   2. control:               eta1, xbar2, eta2, alpha', tau             (eqs. 13-18)
+//   3. quantize the input:    u = Q(tau) (then optional rudder limits)   (eq. 3)
+//   4. advance:               plant, DSC filter and ESO together by one classic RK4
+//                             step with every sampled quantity held over [t_k, t_k+dt);
+//                             inside the stages only omega(t) varies       (eqs. 2, 16, 17)
+// The non-quantized auxiliary design (eqs. 4-12) runs beside it on the true
+// states as a shadow with its own filter and ESO; it never drives the plant.
+#pragma once
+
+#include <string>
+
+#include "sim/blocks.hpp"
+#include "sim/lyapunov.hpp"
+#include "sim/metrics.hpp"
+#include "sim/params.hpp"
+
+namespace usv {
+
+// Everything known at sample k: the state at t_k before the step and the
+// controller values computed at t_k.
+struct Sample {
+  long long k = 0;
+  double t = 0;
+  double psi = 0, r = 0;          // plant state, deg and deg/s
+  double psi_d = 0, r_d = 0;      // x1d and x1d'
+  double q_psi = 0, q_r = 0;      // quantized measurements (eq. 3)
+  double eta1 = 0, xbar2 = 0;     // (13), (15)
+  double alpha = 0, alpha_dot = 0;  // filter state and rate (16)
+  double eta2 = 0;                // (14)
+  double z1 = 0, z2 = 0, sigma_hat = 0;  // ESO state (17)
+  double tau = 0;                 // control law (18)
+  double q_tau = 0;               // quantized command Q(tau)
+  double u = 0;                   // rudder applied (Q(tau) after optional limits)
+  double tau_bar = 0;             // auxiliary non-quantized command (12)
+  // Shadow: the auxiliary design (4)-(12) on the true states.
+  double xbar2_bar = 0, alpha_bar = 0, alpha_bar_dot = 0, eta2_bar = 0;
+  double z1_bar = 0, z2_bar = 0, sigma_hat_bar = 0;
+  double omega = 0;               // disturbance omega(t_k)
+  double f = 0;                   // true f = a1 r + a2 r^3 + omega
+  double f_dot = 0;               // df/dt at t_k along the trajectory
+};
+
+enum class RunStatus { kRunning, kDiverged };
+
+class Simulation {
+ public:
+  // Precondition: validate(params) is empty.
+  explicit Simulation(const Params& params);
+
+  // Advances from sample k to k+1 and computes sample k+1. Does nothing once
+  // the run has diverged.
+  void step();
+
+  // Applies the parameters marked live in the table; the others are ignored
+  // (they take effect when a new Simulation is made). Precondition: validated.
+  void apply_live(const Params& params);
+
+  const Sample& sample() const { return sample_; }
+  const Params& params() const { return params_; }
+  const Metrics& metrics() const { return metrics_.result(); }
+  RunStatus status() const { return status_; }
+  const std::string& divergence_reason() const { return reason_; }
+  // Number of samples a batch run of params().duration records minus one.
+  long long total_steps() const { return total_steps_; }
+
+  // Beyond this magnitude any state counts as diverged.
+  static constexpr double kDivergenceLimit = 1e6;
+
+ private:
+  void compute_sample();
+  void derive_constants();
+
+  Params params_;
+  NorrbinModel model_{};
+  Disturbance omega_{};
+  Gains gains_{};
+  EsoGains eso_gains_{};
+  long long total_steps_ = 0;
+
+  // The integrated states live in sample_ (psi, r, alpha, z1, z2, sigma_hat
+  // and their shadow twins): it is the state at t_k.
+  double u_prev_ = 0;  // last applied rudder, for the rate limit
+
+  Sample sample_;
+  MetricsAccumulator metrics_;
+  RunStatus status_ = RunStatus::kRunning;
+  std::string reason_;
+};
+
+// The outcome of a batch run.
+struct RunResult {
+  Metrics metrics;
+  RunStatus status = RunStatus::kRunning;  // kRunning here means "completed"
+  std::string divergence_reason;
+  long long steps = 0;  // RK4 steps taken (samples seen minus one)
+};
+
+// Runs samples k = 0 .. round(duration/dt), calling on_sample(const Sample&)
+// for each, and stops early if the loop diverges.
+template <class OnSample>
+RunResult run(const Params& params, OnSample&& on_sample) {
+  Simulation sim(params);
+  on_sample(sim.sample());
+  while (sim.sample().k < sim.total_steps() && sim.status() == RunStatus::kRunning) {
+    sim.step();
+    if (sim.status() == RunStatus::kRunning) on_sample(sim.sample());
+  }
+  return {sim.metrics(), sim.status(), sim.divergence_reason(), sim.sample().k};
+}
+
+inline RunResult run(const Params& params) {
+  return run(params, [](const Sample&) {});
+}
+
+}  // namespace usv

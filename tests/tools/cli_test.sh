@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Drives build/bin/usv-sim as a user would; every check can fail.
+set -u
+sim=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fails=0
+check() { if eval "$2"; then echo "ok   $1"; else echo "FAIL $1"; fails=$((fails + 1)); fi; }
+
+"$sim" --help >"$tmp/help" 2>&1
+check "help lists every key" "grep -q -- '--exec_delta' $tmp/help && grep -q -- '--omega_period' $tmp/help"
+
+"$sim" --duration 2 --csv "$tmp/a.csv" --summary "$tmp/a.json"
+check "run exits 0" "[ $? -eq 0 ]"
+check "csv has header + 2001 rows" "[ \$(wc -l <$tmp/a.csv) -eq 2002 ]"
+check "csv header names the columns" "head -1 $tmp/a.csv | grep -q '^t,psi,r,psi_d,r_d,q_psi,q_r,.*tau,q_tau,.*tau_bar,sigma_hat_bar,omega,f$'"
+check "csv first row is t=0, psi0=5, r0=2" "sed -n 2p $tmp/a.csv | grep -q '^0,5,2,'"
+check "summary names steps" "grep -q '\"steps\": 2000' $tmp/a.json"
+check "summary has diverged false" "grep -q '\"diverged\": false' $tmp/a.json"
+
+"$sim" --duration 1 --every 100 --csv "$tmp/b.csv"
+check "every 100 keeps k=0,100,..,1000" "[ \$(wc -l <$tmp/b.csv) -eq 12 ] && tail -1 $tmp/b.csv | grep -q '^1,'"
+
+echo '{"chi": 0.05, "duration": 1}' >"$tmp/c.json"
+"$sim" --config "$tmp/c.json" --duration 0.5 --summary "$tmp/c.out"
+check "config read, flag overrides it" "grep -q '\"chi\": 0.05' $tmp/c.out && grep -q '\"duration\": 0.5' $tmp/c.out"
+
+for bad in "--chi nan" "--chi -1" "--c1 abc" "--nope 1" "--scenario paper-7" "--varsigma 0.0001" "--every 0" "--config $tmp/missing.json"; do
+  # shellcheck disable=SC2086
+  "$sim" $bad --csv "$tmp/bad.csv" 2>"$tmp/err"
+  rc=$?
+  check "'$bad' exits 2" "[ $rc -eq 2 ]"
+  check "'$bad' writes nothing" "[ ! -e $tmp/bad.csv ]"
+  check "'$bad' explains" "[ -s $tmp/err ]"
+done
+echo '{"chi": 0.01, "chi": 0.02}' >"$tmp/dup.json"
+"$sim" --config "$tmp/dup.json" 2>/dev/null
+check "duplicate key in config exits 2" "[ $? -eq 2 ]"
+
+"$sim" --dt 0.01 --summary "$tmp/d.json" 2>"$tmp/derr"
+check "diverging run exits 3 and says why" "[ $? -eq 3 ] && grep -q '\"diverged\": true' $tmp/d.json && grep -q unstable $tmp/derr"
+
+"$sim" --duration 5 --sweep chi=0:0.02:5 >"$tmp/s.csv"
+check "sweep writes header + 5 rows" "[ \$(wc -l <$tmp/s.csv) -eq 6 ] && head -1 $tmp/s.csv | grep -q '^chi,steps,executions_tau'"
+check "sweep covers the range" "sed -n 2p $tmp/s.csv | grep -q '^0,' && sed -n 6p $tmp/s.csv | grep -q '^0.02,'"
+"$sim" --sweep chi=0:2:3 >"$tmp/s2.csv" 2>/dev/null
+check "sweep out of range exits 2, prints nothing" "[ $? -eq 2 ] && [ ! -s $tmp/s2.csv ]"
+
+[ "$fails" -eq 0 ]

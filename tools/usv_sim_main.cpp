@@ -1,0 +1,222 @@
+// usv-sim: runs the quantized heading loop headless and writes CSV samples,
+// a JSON summary, or a parameter sweep.
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "tools/usv_io.hpp"
+
+namespace {
+
+using usv::Params;
+using usv::ParamError;
+namespace io = usv::io;
+
+constexpr std::array<std::string_view, 5> kValueFlags = {"csv", "every", "summary", "sweep",
+                                                         "threads"};
+constexpr std::array<std::string_view, 0> kBoolFlags = {};
+
+void print_help() {
+  std::cout << "usage: usv-sim [--<key> <value> ...] [--config FILE.json] [--csv FILE|-]\n"
+               "               [--every N] [--summary FILE|-] [--sweep KEY=START:STOP:COUNT]\n"
+               "               [--threads N]\n\n"
+               "Simulates the quantized ESO/DSC heading controller on the Norrbin ship model.\n\n"
+               "Output:\n"
+               "  --csv FILE|-      one row per recorded sample (row k: t_k = k dt)\n"
+               "  --every N         record samples k = 0, N, 2N, ... (default 1)\n"
+               "  --summary FILE|-  one JSON object of run metrics\n"
+               "  --sweep K=A:B:N   N runs with K from A to B inclusive; CSV summary rows to stdout\n"
+               "  --threads N       sweep worker threads (default: all cores)\n\n"
+               "Parameters (also accepted as keys of --config FILE.json):\n"
+            << io::params_help();
+}
+
+int fail_usage(const std::vector<ParamError>& errors) {
+  for (const auto& e : errors) std::cerr << "usv-sim: " << e.message << "\n";
+  std::cerr << "usv-sim: nothing was written (see --help)\n";
+  return 2;
+}
+
+bool parse_long(const std::string& s, long long lo, long long hi, long long& out) {
+  try {
+    std::size_t used = 0;
+    out = std::stoll(s, &used);
+    return used == s.size() && out >= lo && out <= hi;
+  } catch (...) {
+    return false;
+  }
+}
+
+struct Sweep {
+  const usv::ParamSpec* spec = nullptr;
+  double start = 0, stop = 0;
+  long long count = 0;
+  double value(long long i) const {
+    return count == 1 ? start : start + (stop - start) * static_cast<double>(i) / (count - 1);
+  }
+};
+
+std::optional<ParamError> parse_sweep(const std::string& text, Sweep& sw) {
+  const auto eq = text.find('=');
+  const auto c1 = text.find(':', eq == std::string::npos ? 0 : eq);
+  const auto c2 = c1 == std::string::npos ? c1 : text.find(':', c1 + 1);
+  if (eq == std::string::npos || c1 == std::string::npos || c2 == std::string::npos) {
+    return ParamError{"sweep", "--sweep takes KEY=START:STOP:COUNT, e.g. chi=0:0.01:64"};
+  }
+  const std::string key = text.substr(0, eq);
+  sw.spec = usv::find_param(key);
+  if (sw.spec == nullptr || sw.spec->type != usv::ParamType::kReal) {
+    return ParamError{"sweep", "--sweep: '" + key + "' is not a numeric parameter"};
+  }
+  Params probe;
+  if (auto e = usv::set_param_from_text(probe, key, text.substr(eq + 1, c1 - eq - 1))) return e;
+  sw.start = sw.spec->get(probe);
+  if (auto e = usv::set_param_from_text(probe, key, text.substr(c1 + 1, c2 - c1 - 1))) return e;
+  sw.stop = sw.spec->get(probe);
+  if (!parse_long(text.substr(c2 + 1), 1, 100000, sw.count)) {
+    return ParamError{"sweep", "--sweep: COUNT must be a whole number from 1 to 100000"};
+  }
+  return std::nullopt;
+}
+
+// Runs every point of the sweep on `threads` workers and prints one CSV row a run.
+int run_sweep(const Params& base, const Sweep& sw, unsigned threads) {
+  std::vector<Params> runs(static_cast<std::size_t>(sw.count), base);
+  std::vector<ParamError> errors;
+  for (long long i = 0; i < sw.count; ++i) {
+    sw.spec->set(runs[i], sw.value(i));
+    for (auto& e : usv::validate(runs[i])) {
+      errors.push_back({e.key, "sweep run " + std::to_string(i) + ": " + e.message});
+    }
+  }
+  if (!errors.empty()) return fail_usage(errors);
+
+  std::vector<usv::RunResult> results(runs.size());
+  std::atomic<long long> next{0}, done{0};
+  const bool progress = isatty(STDERR_FILENO) != 0;
+  std::mutex progress_mutex;
+  auto worker = [&] {
+    for (long long i; (i = next.fetch_add(1)) < sw.count;) {
+      results[i] = usv::run(runs[i]);
+      const long long d = ++done;
+      if (progress) {
+        std::lock_guard lock(progress_mutex);
+        const int width = 40, filled = static_cast<int>(width * d / sw.count);
+        std::fprintf(stderr, "\r[%s%s] %lld/%lld", std::string(filled, '#').c_str(),
+                     std::string(width - filled, ' ').c_str(), d, sw.count);
+        std::fflush(stderr);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (progress) std::fprintf(stderr, "\n");
+
+  std::string out = std::string(sw.spec->key) +
+                    ",steps,executions_tau,executions_q_tau,messages_q_psi,messages_q_r,"
+                    "messages_q_tau,rms_heading_error,max_abs_heading_error,diverged,reason\n";
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto& r = results[i];
+    const auto& m = r.metrics;
+    out += usv::format_number(sw.spec->get(runs[i])) + ',' + std::to_string(r.steps) + ',' +
+           std::to_string(m.executions_tau) + ',' + std::to_string(m.executions_q_tau) + ',' +
+           std::to_string(m.q_psi.messages) + ',' + std::to_string(m.q_r.messages) + ',' +
+           std::to_string(m.q_tau.messages) + ',' + usv::format_number(m.rms_heading_error) + ',' +
+           usv::format_number(m.max_abs_heading_error) + ',' +
+           (r.status == usv::RunStatus::kDiverged ? "true" : "false") + ",\"" +
+           r.divergence_reason + "\"\n";
+  }
+  std::fwrite(out.data(), 1, out.size(), stdout);
+  return 0;
+}
+
+// An output stream to a file or to stdout for "-".
+class Output {
+ public:
+  bool open(const std::string& path) {
+    if (path == "-") return true;
+    file_.open(path, std::ios::binary | std::ios::trunc);
+    return static_cast<bool>(file_);
+  }
+  std::ostream& stream() { return file_.is_open() ? static_cast<std::ostream&>(file_) : std::cout; }
+
+ private:
+  std::ofstream file_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  io::CliParse cli = io::parse_cli(argc, argv, kValueFlags, kBoolFlags);
+  if (cli.help) {
+    print_help();
+    return 0;
+  }
+  std::string csv_path, summary_path, sweep_text;
+  long long every = 1, threads = std::max(1u, std::thread::hardware_concurrency());
+  for (const auto& [name, value] : cli.other) {
+    if (name == "csv") csv_path = value;
+    if (name == "summary") summary_path = value;
+    if (name == "sweep") sweep_text = value;
+    if (name == "every" && !parse_long(value, 1, 1'000'000'000, every)) {
+      cli.errors.push_back({"every", "--every must be a whole number of at least 1"});
+    }
+    if (name == "threads" && !parse_long(value, 1, 256, threads)) {
+      cli.errors.push_back({"threads", "--threads must be a whole number from 1 to 256"});
+    }
+  }
+  Sweep sweep;
+  if (!sweep_text.empty()) {
+    if (auto e = parse_sweep(sweep_text, sweep)) cli.errors.push_back(*e);
+    if (!csv_path.empty() || !summary_path.empty()) {
+      cli.errors.push_back({"sweep", "--sweep writes its own CSV to stdout; drop --csv/--summary"});
+    }
+  }
+  if (!cli.errors.empty()) return fail_usage(cli.errors);
+  if (!sweep_text.empty()) return run_sweep(cli.params, sweep, static_cast<unsigned>(threads));
+
+  // Without an output flag, the summary goes to stdout.
+  if (csv_path.empty() && summary_path.empty()) summary_path = "-";
+  if (csv_path == "-" && summary_path == "-") {
+    return fail_usage({{"summary", "--csv - and --summary - cannot both use stdout"}});
+  }
+  Output csv, summary;
+  if (!csv_path.empty() && !csv.open(csv_path)) {
+    return fail_usage({{"csv", "cannot write --csv " + csv_path}});
+  }
+  if (!summary_path.empty() && !summary.open(summary_path)) {
+    return fail_usage({{"summary", "cannot write --summary " + summary_path}});
+  }
+
+  const auto fields = io::sample_fields();
+  std::string buffer;
+  if (!csv_path.empty()) buffer = io::csv_header(fields);
+  const usv::RunResult result = usv::run(cli.params, [&](const usv::Sample& s) {
+    if (csv_path.empty() || s.k % every != 0) return;
+    io::append_csv_row(buffer, s, fields);
+    if (buffer.size() > (1u << 20)) {
+      csv.stream().write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+      buffer.clear();
+    }
+  });
+  if (!csv_path.empty()) {
+    csv.stream().write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    csv.stream().flush();
+  }
+  if (!summary_path.empty()) {
+    summary.stream() << io::summary_to_json(cli.params, result).dump(2) << "\n";
+  }
+  if (result.status == usv::RunStatus::kDiverged) {
+    std::cerr << "usv-sim: the run diverged: " << result.divergence_reason << "\n";
+    return 3;
+  }
+  return 0;
+}
