@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <memory>
 
 #include "sim/simulation.hpp"
 
@@ -83,10 +84,10 @@ void BM_SampleHandLoop(benchmark::State& state) {
 void BM_SampleLibrary(benchmark::State& state) {
   const usv::Params p;  // paper scenario 1, metrics always on
   for (auto _ : state) {
-    usv::Simulation sim(p);
-    for (long long k = 0; k < kSamples; ++k) sim.step();
-    benchmark::DoNotOptimize(sim.sample().psi);
-    benchmark::DoNotOptimize(sim.metrics().executions_q_tau);
+    auto sim = std::make_unique<usv::Simulation>(p);  // on the heap, as the server holds it
+    for (long long k = 0; k < kSamples; ++k) sim->step();
+    benchmark::DoNotOptimize(sim->sample().psi);
+    benchmark::DoNotOptimize(sim->metrics().executions_q_tau);
   }
   state.SetItemsProcessed(state.iterations() * kSamples);
   state.counters["ns_per_sample"] = benchmark::Counter(

@@ -36,7 +36,6 @@ void MetricsAccumulator::add(const Sample& s, const Params& p, double b) {
   const double e = s.psi - s.psi_d;
   sum_sq_error_ += e * e;
   ++m_.error_samples;
-  m_.rms_heading_error = std::sqrt(sum_sq_error_ / static_cast<double>(m_.error_samples));
   m_.max_abs_heading_error = std::max(m_.max_abs_heading_error, std::fabs(e));
 
   // Lemma 3: tau - tau_bar against the right side of eq. (42), with
@@ -47,16 +46,27 @@ void MetricsAccumulator::add(const Sample& s, const Params& p, double b) {
                       std::fabs(s.alpha_bar_dot - s.alpha_dot) +
                       p.c2 * std::fabs(s.eta2_bar - s.eta2)) /
                      b;
-  if (rhs > 0) m_.lemma3_ratio_max = std::max(m_.lemma3_ratio_max, gap / rhs);
+  if (gap > m_.lemma3_ratio_max * rhs && rhs > 0) m_.lemma3_ratio_max = gap / rhs;
 
   // Lemma 2: theta of eq. (27) for the auxiliary ESO (11), and the bound (33).
   const double eps = p.epsilon;
   const double th1 = (s.psi - s.z1_bar) / (eps * eps);
   const double th2 = (s.r - s.z2_bar) / eps;
   const double th3 = s.f - s.sigma_hat_bar;
-  m_.eso_error_max = std::max(m_.eso_error_max, std::sqrt(th1 * th1 + th2 * th2 + th3 * th3));
+  max_theta_sq_ = std::max(max_theta_sq_, th1 * th1 + th2 * th2 + th3 * th3);
   m_.f_star = std::max(m_.f_star, std::fabs(s.f_dot));
-  m_.lemma2_bound = lemma2_.bound(eps, m_.f_star);
+  epsilon_ = eps;
+}
+
+Metrics MetricsAccumulator::result() const {
+  // The square roots and the bound are taken here, once, not every sample.
+  Metrics m = m_;
+  if (m.error_samples > 0) {
+    m.rms_heading_error = std::sqrt(sum_sq_error_ / static_cast<double>(m.error_samples));
+  }
+  m.eso_error_max = std::sqrt(max_theta_sq_);
+  m.lemma2_bound = lemma2_.bound(epsilon_, m.f_star);
+  return m;
 }
 
 }  // namespace usv

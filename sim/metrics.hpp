@@ -40,7 +40,7 @@ class MetricsAccumulator {
   MetricsAccumulator();
   // Folds in one sample computed with these settings.
   void add(const Sample& s, const Params& p, double b);
-  const Metrics& result() const { return m_; }
+  Metrics result() const;
 
  private:
   Metrics m_;
@@ -48,6 +48,8 @@ class MetricsAccumulator {
   SendOnDelta exec_tau_, exec_q_tau_;
   double prev_q_psi_ = 0, prev_q_r_ = 0, prev_q_tau_ = 0;
   double sum_sq_error_ = 0;
+  double max_theta_sq_ = 0;
+  double epsilon_ = 0;  // of the latest sample, for the bound
 };
 
 }  // namespace usv

@@ -113,13 +113,13 @@ std::optional<ParamError> set_param_from_text(Params& p, std::string_view key,
                                               std::string_view text) {
   const ParamSpec* spec = find_param(key);
   if (spec == nullptr) {
-    return ParamError{std::string(key), "'" + std::string(key) + "' is not a parameter."};
+    return ParamError{std::string(key), std::string("'").append(key).append("' is not a parameter.")};
   }
   if (spec->type == ParamType::kChoice) {
     auto idx = choice_index(*spec, text);
     if (!idx) {
       std::string names;
-      for (auto n : spec->choices) names += (names.empty() ? "" : ", ") + std::string(n);
+      for (auto n : spec->choices) names.append(names.empty() ? "" : ", ").append(n);
       return ParamError{std::string(key), std::string(key) + " must be one of: " + names + "."};
     }
     spec->set(p, *idx);
@@ -150,7 +150,7 @@ std::vector<ParamError> validate(const Params& p) {
     } else if (v < spec.min || v > spec.max) {
       fail(key, key + " = " + format_number(v) + " is outside its range [" + format_number(spec.min) +
                     ", " + format_number(spec.max) + "]" +
-                    (spec.unit.empty() ? "" : " " + std::string(spec.unit)) + ".");
+                    (spec.unit.empty() ? std::string() : std::string(" ").append(spec.unit)) + ".");
       all_in_range = false;
     }
   }

@@ -8,66 +8,56 @@
 namespace usv {
 namespace {
 
-// The integrated state of the loop over one sample period.
-enum Index { kPsi, kR, kAlpha, kZ1, kZ2, kZ3, kAlphaBar, kZb1, kZb2, kZb3, kN };
-using LoopState = std::array<double, kN>;
-
-// Everything sampled at t_k and held constant over [t_k, t_k + dt).
-struct Held {
-  double u;         // applied rudder, u = Q(tau) (eq. 2)
-  double xbar2;     // filter input (15)
-  double q_psi;     // ESO measurement Q(psi) (17)
-  double b_tau;     // ESO command term b tau (17)
-  double xbar2_bar; // shadow filter input (8)
-  double psi;       // shadow ESO measurement psi (11)
-  double b_tau_bar; // shadow ESO command term b tau_bar (11)
-};
-
-struct Dynamics {
-  NorrbinModel model;
-  Disturbance omega;
-  double inv_varsigma;
-  EsoGains eso;
-
-  // d/dt of the loop state at time t with the sampled inputs held.
-  LoopState operator()(double t, const LoopState& x, const Held& h) const {
-    LoopState d;
-    // Plant (eqs. 1-2).
-    d[kPsi] = x[kR];
-    d[kR] = model.f(x[kR], omega(t)) + model.b * h.u;
-    // Quantized design: filter (16), ESO (17) on Q(psi).
-    d[kAlpha] = filter_rate(x[kAlpha], h.xbar2, inv_varsigma);
-    const EsoRates z = eso_rates(eso, x[kZ1], x[kZ2], x[kZ3], h.q_psi, h.b_tau);
-    d[kZ1] = z.z1;
-    d[kZ2] = z.z2;
-    d[kZ3] = z.z3;
-    // Auxiliary design: filter (6), ESO (11) on the true psi.
-    d[kAlphaBar] = filter_rate(x[kAlphaBar], h.xbar2_bar, inv_varsigma);
-    const EsoRates zb = eso_rates(eso, x[kZb1], x[kZb2], x[kZb3], h.psi, h.b_tau_bar);
-    d[kZb1] = zb.z1;
-    d[kZb2] = zb.z2;
-    d[kZb3] = zb.z3;
-    return d;
-  }
-};
+template <std::size_t N>
+using Vec = std::array<double, N>;
 
 // x + c k, elementwise.
-LoopState axpy(const LoopState& x, double c, const LoopState& k) {
-  LoopState y;
-  for (int i = 0; i < kN; ++i) y[i] = x[i] + c * k[i];
+template <std::size_t N>
+Vec<N> axpy(const Vec<N>& x, double c, const Vec<N>& k) {
+  Vec<N> y;
+  for (std::size_t i = 0; i < N; ++i) y[i] = x[i] + c * k[i];
   return y;
 }
 
-// One classic RK4 step of size h from (t, x):
+// One classic RK4 step of size h from (t, x) for x' = f(t, x):
 //   x+ = x + h/6 (k1 + 2 k2 + 2 k3 + k4).
-LoopState rk4_step(const Dynamics& f, double t, double h, const LoopState& x, const Held& held) {
-  const LoopState k1 = f(t, x, held);
-  const LoopState k2 = f(t + h / 2, axpy(x, h / 2, k1), held);
-  const LoopState k3 = f(t + h / 2, axpy(x, h / 2, k2), held);
-  const LoopState k4 = f(t + h, axpy(x, h, k3), held);
-  LoopState next;
-  for (int i = 0; i < kN; ++i) next[i] = x[i] + h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+// Over one sample period the plant, the filters and the observers are
+// decoupled (everything they exchange is held), so stepping each block with
+// its own RK4 gives bit for bit the joint RK4 step of NOTES.md, with small
+// states that stay in registers.
+template <std::size_t N, class F>
+Vec<N> rk4_step(const F& f, double t, double h, const Vec<N>& x) {
+  const Vec<N> k1 = f(t, x);
+  const Vec<N> k2 = f(t + h / 2, axpy(x, h / 2, k1));
+  const Vec<N> k3 = f(t + h / 2, axpy(x, h / 2, k2));
+  const Vec<N> k4 = f(t + h, axpy(x, h, k3));
+  Vec<N> next;
+  for (std::size_t i = 0; i < N; ++i) next[i] = x[i] + h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
   return next;
+}
+
+// Plant (eqs. 1-2) with the rudder u held: x = (psi, r).
+Vec<2> advance_plant(const NorrbinModel& m, const Disturbance& omega, double u, double t, double h,
+                     const Vec<2>& x) {
+  return rk4_step(
+      [&](double ts, const Vec<2>& v) { return Vec<2>{v[1], m.f(v[1], omega(ts)) + m.b * u}; }, t,
+      h, x);
+}
+
+// DSC filter (eqs. 6/16) with its input xbar2 held.
+double advance_filter(double inv_varsigma, double xbar2, double h, double alpha) {
+  return rk4_step([&](double, const Vec<1>& a) { return Vec<1>{filter_rate(a[0], xbar2, inv_varsigma)}; },
+                  0.0, h, Vec<1>{alpha})[0];
+}
+
+// ESO (eqs. 11/17) with its measurement y and command term b_tau held.
+Vec<3> advance_eso(const EsoGains& l, double y, double b_tau, double h, const Vec<3>& z) {
+  return rk4_step(
+      [&](double, const Vec<3>& v) {
+        const EsoRates d = eso_rates(l, v[0], v[1], v[2], y, b_tau);
+        return Vec<3>{d.z1, d.z2, d.z3};
+      },
+      0.0, h, z);
 }
 
 std::string describe_divergence(const char* what, double value, double t) {
@@ -159,42 +149,47 @@ void Simulation::compute_sample() {
 void Simulation::step() {
   if (status_ != RunStatus::kRunning) return;
   const Sample& s = sample_;
-  const Held held{s.u,         s.xbar2, s.q_psi,
-                  model_.b * (params_.eso_input == EsoInput::kQTau ? s.u : s.tau),
-                  s.xbar2_bar, s.psi, model_.b * s.tau_bar};
-  const LoopState x = {s.psi, s.r, s.alpha, s.z1, s.z2, s.sigma_hat,
-                       s.alpha_bar, s.z1_bar, s.z2_bar, s.sigma_hat_bar};
-  const Dynamics f{model_, omega_, gains_.inv_varsigma, eso_gains_};
-  const LoopState next = rk4_step(f, s.t, params_.dt, x, held);
+  const double h = params_.dt;
+  // 4. Advance every block over [t_k, t_k + h) with the sampled values held.
+  const Vec<2> plant = advance_plant(model_, omega_, s.u, s.t, h, {s.psi, s.r});
+  const double alpha = advance_filter(gains_.inv_varsigma, s.xbar2, h, s.alpha);
+  const double b_tau = model_.b * (params_.eso_input == EsoInput::kQTau ? s.u : s.tau);
+  const Vec<3> z = advance_eso(eso_gains_, s.q_psi, b_tau, h, {s.z1, s.z2, s.sigma_hat});
+  // The auxiliary design on the true states, eqs. (6) and (11).
+  const double alpha_bar = advance_filter(gains_.inv_varsigma, s.xbar2_bar, h, s.alpha_bar);
+  const Vec<3> zb = advance_eso(eso_gains_, s.psi, model_.b * s.tau_bar, h,
+                                {s.z1_bar, s.z2_bar, s.sigma_hat_bar});
 
   // A run that diverges says so and keeps its last finite sample.
-  const double t_next = static_cast<double>(s.k + 1) * params_.dt;
-  static constexpr const char* kNames[kN] = {
-      "heading psi",        "yaw rate r",       "filter state alpha", "ESO state z1",
-      "ESO state z2",       "ESO estimate sigma_hat", "shadow filter state", "shadow ESO z1",
-      "shadow ESO z2",      "shadow ESO sigma_hat"};
-  // !(|x| <= limit) is also true for NaN and infinity; one branch for all ten.
-  bool bounded = true;
-  for (int i = 0; i < kN; ++i) bounded &= std::fabs(next[i]) <= kDivergenceLimit;
-  if (!bounded) {
-    int i = 0;
-    while (std::fabs(next[i]) <= kDivergenceLimit) ++i;
-    status_ = RunStatus::kDiverged;
-    reason_ = describe_divergence(kNames[i], next[i], t_next);
-    return;
+  // !(|x| <= limit) is also true for NaN and infinity.
+  auto ok = [](double v) { return std::fabs(v) <= kDivergenceLimit; };
+  if (!(ok(plant[0]) & ok(plant[1]) & ok(alpha) & ok(z[0]) & ok(z[1]) & ok(z[2]) &
+        ok(alpha_bar) & ok(zb[0]) & ok(zb[1]) & ok(zb[2]))) {
+    const std::pair<const char*, double> states[] = {
+        {"heading psi", plant[0]},          {"yaw rate r", plant[1]},
+        {"filter state alpha", alpha},      {"ESO state z1", z[0]},
+        {"ESO state z2", z[1]},             {"ESO estimate sigma_hat", z[2]},
+        {"shadow filter state", alpha_bar}, {"shadow ESO z1", zb[0]},
+        {"shadow ESO z2", zb[1]},           {"shadow ESO sigma_hat", zb[2]}};
+    for (const auto& [name, value] : states) {
+      if (ok(value)) continue;
+      status_ = RunStatus::kDiverged;
+      reason_ = describe_divergence(name, value, static_cast<double>(s.k + 1) * h);
+      return;
+    }
   }
   u_prev_ = s.u;
   Sample& n = sample_;
-  n.psi = next[kPsi];
-  n.r = next[kR];
-  n.alpha = next[kAlpha];
-  n.z1 = next[kZ1];
-  n.z2 = next[kZ2];
-  n.sigma_hat = next[kZ3];
-  n.alpha_bar = next[kAlphaBar];
-  n.z1_bar = next[kZb1];
-  n.z2_bar = next[kZb2];
-  n.sigma_hat_bar = next[kZb3];
+  n.psi = plant[0];
+  n.r = plant[1];
+  n.alpha = alpha;
+  n.z1 = z[0];
+  n.z2 = z[1];
+  n.sigma_hat = z[2];
+  n.alpha_bar = alpha_bar;
+  n.z1_bar = zb[0];
+  n.z2_bar = zb[1];
+  n.sigma_hat_bar = zb[2];
 
   // With every state bounded by kDivergenceLimit, every derived value of the
   // sample is finite too, so no non-finite number reaches a sample.

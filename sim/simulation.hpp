@@ -62,7 +62,7 @@ class Simulation {
 
   const Sample& sample() const { return sample_; }
   const Params& params() const { return params_; }
-  const Metrics& metrics() const { return metrics_.result(); }
+  Metrics metrics() const { return metrics_.result(); }
   RunStatus status() const { return status_; }
   const std::string& divergence_reason() const { return reason_; }
   // Number of samples a batch run of params().duration records minus one.

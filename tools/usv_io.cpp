@@ -313,7 +313,7 @@ std::string params_help() {
     os << "  --" << spec.key << ' ';
     if (spec.type == ParamType::kChoice) {
       std::string names;
-      for (auto c : spec.choices) names += (names.empty() ? "" : "|") + std::string(c);
+      for (auto c : spec.choices) names.append(names.empty() ? "" : "|").append(c);
       os << names;
     } else {
       os << "<" << (spec.unit.empty() ? "number" : spec.unit) << "> in [" << format_number(spec.min)
