@@ -3,12 +3,16 @@ include(GoogleTest)
 # sim tests link only the sim library and GoogleTest: that proves sim is pure.
 add_executable(sim_tests sim/blocks_test.cpp sim/simulation_test.cpp sim/params_test.cpp)
 target_link_libraries(sim_tests PRIVATE usv_sim GTest::gtest_main usv_options)
-gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sanitize)
+gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 add_executable(io_tests tools/usv_io_test.cpp)
 target_link_libraries(io_tests PRIVATE usv_io GTest::gtest_main usv_options)
-gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sanitize)
+gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # The CLI as a user runs it: exit codes, files written or not.
 add_test(NAME cli.usv_sim COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_test.sh $<TARGET_FILE:usv-sim>)
-set_tests_properties(cli.usv_sim PROPERTIES LABELS sanitize)
+set_tests_properties(cli.usv_sim PROPERTIES LABELS unit)
+
+add_executable(server_tests server/http_server_test.cpp)
+target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB GTest::gtest_main usv_options)
+gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)

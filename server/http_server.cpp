@@ -1,0 +1,382 @@
+// Routes of the HTTP API. The only file that includes httplib.h.
+#include "server/http_server.hpp"
+
+#include <httplib.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+
+#include "tools/usv_io.hpp"
+
+namespace usv::server {
+namespace {
+
+constexpr int kDefaultRate = 30, kMaxRate = 60;
+constexpr int kDefaultSamplesPerSecond = 250, kMaxSamplesPerSecond = 2000;
+constexpr auto kWaitSlice = std::chrono::milliseconds(50);  // streams notice stop() this fast
+constexpr auto kHeartbeat = std::chrono::seconds(1);
+constexpr std::size_t kMaxLabel = 80;
+
+void send_json(httplib::Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
+}
+
+void send_error(httplib::Response& res, int status, const std::string& message,
+                const std::string& key = "") {
+  json body = {{"error", message}};
+  if (!key.empty()) body["key"] = key;
+  send_json(res, status, body);
+}
+
+void send_param_errors(httplib::Response& res, const std::vector<ParamError>& errors) {
+  send_json(res, 400, io::errors_to_json(errors));
+}
+
+// A whole-number query parameter in [lo, hi], or `fallback` when absent.
+bool query_int(const httplib::Request& req, const char* name, int lo, int hi, int fallback,
+               int& out, std::string& error) {
+  out = fallback;
+  if (!req.has_param(name)) return true;
+  const std::string v = req.get_param_value(name);
+  try {
+    std::size_t used = 0;
+    const long n = std::stol(v, &used);
+    if (used == v.size() && n >= lo && n <= hi) {
+      out = static_cast<int>(n);
+      return true;
+    }
+  } catch (...) {
+  }
+  error = std::string(name) + " must be a whole number from " + std::to_string(lo) + " to " +
+          std::to_string(hi) + ".";
+  return false;
+}
+
+// One open SSE stream's cursor.
+struct StreamState {
+  std::shared_ptr<Session> session;
+  long long cursor = -1;  // newest sample sent
+  std::uint64_t seen_change = ~0ull;
+  Clock::time_point next_event;
+  Clock::time_point last_write;
+  std::chrono::nanoseconds period;
+  std::size_t max_rows;
+  bool first = true;
+};
+
+}  // namespace
+
+struct HttpServer::Impl {
+  explicit Impl(ServerOptions o)
+      : options(std::move(o)),
+        manager(ManagerOptions{options.max_sessions, options.idle_timeout}) {}
+
+  ServerOptions options;
+  SessionManager manager;
+  httplib::Server http;
+  std::atomic<bool> stopping{false};
+  std::atomic<std::size_t> streams{0};
+  const Clock::time_point started = Clock::now();
+
+  // The session named in the path, or a 404 answer.
+  std::shared_ptr<Session> session_or_404(const httplib::Request& req, httplib::Response& res) {
+    auto s = manager.find(req.matches[1]);
+    if (!s) send_error(res, 404, "No session with id '" + std::string(req.matches[1]) + "'.");
+    return s;
+  }
+
+  // The session, if the request carries its token; otherwise a 401/403 answer.
+  std::shared_ptr<Session> authorized(const httplib::Request& req, httplib::Response& res) {
+    auto s = session_or_404(req, res);
+    if (!s) return nullptr;
+    const std::string auth = req.get_header_value("Authorization");
+    static const std::string kBearer = "Bearer ";
+    if (auth.rfind(kBearer, 0) != 0) {
+      send_error(res, 401,
+                 "This request changes the session: send 'Authorization: Bearer <token>' with "
+                 "the token that POST /api/sessions returned.");
+      return nullptr;
+    }
+    if (!s->token_matches(auth.substr(kBearer.size()))) {
+      send_error(res, 403, "The token does not belong to this session.");
+      return nullptr;
+    }
+    s->touch(Clock::now());
+    return s;
+  }
+
+  // Parses the body as a JSON object; an empty body is {} when allowed.
+  bool body_object(const httplib::Request& req, httplib::Response& res, bool allow_empty,
+                   json& out) {
+    if (req.body.empty() && allow_empty) {
+      out = json::object();
+      return true;
+    }
+    io::ParsedJson parsed = io::parse_json_object(req.body);
+    if (!parsed.error.empty()) {
+      send_error(res, 400, parsed.error);
+      return false;
+    }
+    out = std::move(parsed.value);
+    return true;
+  }
+
+  void routes();
+  void stream(const httplib::Request& req, httplib::Response& res);
+  bool stream_step(StreamState& st, httplib::DataSink& sink);
+};
+
+void HttpServer::Impl::routes() {
+  http.Get("/api/health", [this](const httplib::Request&, httplib::Response& res) {
+    const double up = std::chrono::duration<double>(Clock::now() - started).count();
+    send_json(res, 200, {{"status", "ok"}, {"sessions", manager.size()},
+                         {"streams", streams.load()}, {"uptime_s", up}});
+  });
+
+  http.Get("/api/schema", [](const httplib::Request&, httplib::Response& res) {
+    json schema = io::schema_to_json();
+    schema["time_scale"] = {{"min", 0.1}, {"max", 50}, {"default", 1}};
+    schema["stream"] = {{"rate_default", kDefaultRate}, {"rate_max", kMaxRate},
+                        {"samples_per_s_default", kDefaultSamplesPerSecond},
+                        {"fields", kStreamFields}};
+    send_json(res, 200, schema);
+  });
+
+  http.Post("/api/sessions", [this](const httplib::Request& req, httplib::Response& res) {
+    json body;
+    if (!body_object(req, res, true, body)) return;
+    std::string label;
+    if (body.contains("label")) {
+      if (!body["label"].is_string() || body["label"].get_ref<const std::string&>().size() > kMaxLabel) {
+        send_error(res, 400, "label must be a string of at most 80 bytes.", "label");
+        return;
+      }
+      label = body["label"];
+    }
+    Params p;
+    static constexpr std::string_view kExtra[] = {"label"};
+    if (auto errors = io::apply_json(body, p, kExtra); !errors.empty()) {
+      send_param_errors(res, errors);
+      return;
+    }
+    auto s = manager.create(p, label);
+    if (!s) {
+      send_error(res, 503, "The server already runs its maximum of " +
+                               std::to_string(options.max_sessions) +
+                               " sessions; delete one or try again later.");
+      return;
+    }
+    json answer = s->detail();
+    answer["token"] = s->token();  // only the creator ever sees it
+    answer["stream"] = "/api/sessions/" + s->id() + "/stream";
+    send_json(res, 201, answer);
+  });
+
+  http.Get("/api/sessions", [this](const httplib::Request&, httplib::Response& res) {
+    json list = json::array();
+    for (const auto& s : manager.list()) list.push_back(s->summary());
+    send_json(res, 200, {{"sessions", list}});
+  });
+
+  http.Get(R"(/api/sessions/([0-9a-f]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    if (auto s = session_or_404(req, res)) {
+      s->touch(Clock::now());
+      send_json(res, 200, s->detail());
+    }
+  });
+
+  http.Delete(R"(/api/sessions/([0-9a-f]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    if (auto s = authorized(req, res)) {
+      manager.remove(s->id());
+      res.status = 204;
+    }
+  });
+
+  http.Patch(R"(/api/sessions/([0-9a-f]+)/params)",
+             [this](const httplib::Request& req, httplib::Response& res) {
+               auto s = authorized(req, res);
+               json body, answer;
+               if (!s || !body_object(req, res, false, body)) return;
+               if (auto errors = s->patch_params(body, answer); !errors.empty()) {
+                 send_param_errors(res, errors);
+                 return;
+               }
+               send_json(res, 200, answer);
+             });
+
+  http.Post(R"(/api/sessions/([0-9a-f]+)/control)",
+            [this](const httplib::Request& req, httplib::Response& res) {
+              auto s = authorized(req, res);
+              json body, answer;
+              if (!s || !body_object(req, res, false, body)) return;
+              std::string action;
+              std::optional<double> time_scale;
+              for (const auto& [key, value] : body.items()) {
+                if (key == "action") {
+                  if (!value.is_string()) return send_error(res, 400, "action must be a string.", key);
+                  action = value;
+                } else if (key == "time_scale") {
+                  if (!value.is_number()) return send_error(res, 400, "time_scale must be a number.", key);
+                  time_scale = value.get<double>();
+                } else {
+                  return send_error(res, 400, "'" + key + "' is not a control field (action, time_scale).", key);
+                }
+              }
+              if (action.empty() && !time_scale) {
+                return send_error(res, 400, "Send an action (pause, resume, reset, step) or a time_scale.");
+              }
+              const ControlResult r = s->control(action, time_scale, answer);
+              if (r.http_status != 200) {
+                return send_error(res, r.http_status, r.error, action.empty() || time_scale ? "time_scale" : "action");
+              }
+              send_json(res, 200, answer);
+            });
+
+  http.Get(R"(/api/sessions/([0-9a-f]+)/stream)",
+           [this](const httplib::Request& req, httplib::Response& res) { stream(req, res); });
+
+  http.Get(R"(/api/sessions/([0-9a-f]+)/frame\.png)",
+           [this](const httplib::Request& req, httplib::Response& res) {
+             auto s = session_or_404(req, res);
+             if (!s) return;
+             if (!options.frame) return send_error(res, 503, "This server was started without a renderer.");
+             int w = 0, h = 0;
+             std::string error;
+             if (!query_int(req, "width", 16, 2048, 640, w, error) ||
+                 !query_int(req, "height", 16, 2048, 480, h, error)) {
+               return send_error(res, 400, error, req.has_param("width") ? "width" : "height");
+             }
+             s->touch(Clock::now());
+             std::vector<std::uint8_t> png = options.frame(s->latest_sample(), s->params_in_force(), w, h, error);
+             if (png.empty()) return send_error(res, 500, "Rendering failed: " + error);
+             res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
+           });
+}
+
+void HttpServer::Impl::stream(const httplib::Request& req, httplib::Response& res) {
+  auto s = session_or_404(req, res);
+  if (!s) return;
+  int rate = 0, samples_per_s = 0;
+  std::string error;
+  if (!query_int(req, "rate", 1, kMaxRate, kDefaultRate, rate, error)) return send_error(res, 400, error, "rate");
+  if (!query_int(req, "samples_per_s", 1, kMaxSamplesPerSecond, kDefaultSamplesPerSecond, samples_per_s, error)) {
+    return send_error(res, 400, error, "samples_per_s");
+  }
+  if (streams.fetch_add(1) >= options.max_streams) {
+    streams.fetch_sub(1);
+    return send_error(res, 503, "The server already serves its maximum of " +
+                                    std::to_string(options.max_streams) +
+                                    " streams; close one or try again later.");
+  }
+  manager.stream_opened(*s);
+  auto st = std::make_shared<StreamState>();
+  st->session = s;
+  st->period = std::chrono::nanoseconds(1'000'000'000 / rate);
+  st->max_rows = static_cast<std::size_t>(std::max(1, (samples_per_s + rate - 1) / rate));
+  st->next_event = Clock::now();
+  res.set_header("Cache-Control", "no-cache");
+  res.set_header("X-Accel-Buffering", "no");
+  res.set_chunked_content_provider(
+      "text/event-stream",  // exactly this, or httplib compresses the stream
+      [this, st](std::size_t, httplib::DataSink& sink) { return stream_step(*st, sink); },
+      [this, st](bool) {
+        manager.stream_closed(*st->session);
+        streams.fetch_sub(1);
+      });
+}
+
+// Waits for the next event time (in short slices, so stop() and a vanished
+// client are noticed), then writes one event or a heartbeat. False ends the stream.
+bool HttpServer::Impl::stream_step(StreamState& st, httplib::DataSink& sink) {
+  Session& s = *st.session;
+  while (true) {
+    if (stopping.load() || !sink.is_writable()) return false;
+    if (manager.find(s.id()) == nullptr) {  // deleted or reclaimed
+      const std::string bye = "event: gone\ndata: {\"status\":\"gone\"}\n\n";
+      sink.write(bye.data(), bye.size());
+      return false;
+    }
+    const auto now = Clock::now();
+    if (now >= st.next_event) break;
+    // A parameter or control change is sent at once, not at the next tick.
+    if (s.wait_change(st.seen_change, std::min(st.next_event, now + kWaitSlice)) && !st.first) break;
+  }
+  const auto now = Clock::now();
+  st.next_event = std::max(st.next_event + st.period, now);
+  const std::uint64_t change = s.change_version();
+  StreamEvent ev = s.stream_event(st.cursor, st.max_rows);
+  std::string frame;
+  if (st.first) frame = "retry: 1000\n";
+  if (ev.changed || change != st.seen_change) {
+    frame += "data: " + ev.body.dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
+  } else if (now - st.last_write >= kHeartbeat) {
+    frame += ": heartbeat\n\n";  // paused or diverged: nothing new to say
+  }
+  st.first = false;
+  st.seen_change = change;
+  st.cursor = ev.last_k;
+  if (frame.empty()) return true;
+  st.last_write = now;
+  return sink.write(frame.data(), frame.size());
+}
+
+HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {
+  Impl& m = *impl_;
+  const std::size_t workers = m.options.max_streams + m.options.extra_workers;
+  m.http.new_task_queue = [workers] { return new httplib::ThreadPool(workers); };
+  m.http.set_payload_max_length(m.options.max_body_bytes);
+  m.http.set_keep_alive_timeout(1);
+  m.http.set_read_timeout(5, 0);
+  m.http.set_write_timeout(2, 0);
+  m.http.set_error_handler(httplib::Server::HandlerWithResponse(
+      [max = m.options.max_body_bytes](const httplib::Request&, httplib::Response& res) {
+        // Only answers that have no body yet: routes write their own JSON errors.
+        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        std::string message = "HTTP error " + std::to_string(res.status) + ".";
+        if (res.status == 413) message = "The request body is larger than " + std::to_string(max / 1024) + " KiB.";
+        if (res.status == 404) message = "No such resource.";
+        if (res.status == 400) message = "Malformed request.";
+        send_error(res, res.status, message);
+        return httplib::Server::HandlerResponse::Handled;
+      }));
+  m.http.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
+    send_error(res, 500, "Internal error.");
+  });
+  m.routes();
+  if (!m.options.web_dir.empty()) m.http.set_mount_point("/", m.options.web_dir);
+}
+
+HttpServer::~HttpServer() { stop(); }
+
+int HttpServer::bind(std::string& error) {
+  Impl& m = *impl_;
+  if (!m.options.web_dir.empty() && !std::filesystem::is_directory(m.options.web_dir)) {
+    error = "--web " + m.options.web_dir + " is not a folder";
+    return -1;
+  }
+  int port = m.options.port;
+  if (port == 0) {
+    port = m.http.bind_to_any_port(m.options.host);
+  } else if (!m.http.bind_to_port(m.options.host, port)) {
+    port = -1;
+  }
+  if (port < 0) error = "cannot listen on " + m.options.host + ":" + std::to_string(m.options.port);
+  return port;
+}
+
+void HttpServer::listen() { impl_->http.listen_after_bind(); }
+
+void HttpServer::stop() {
+  Impl& m = *impl_;
+  if (m.stopping.exchange(true)) return;
+  m.manager.stop();  // also wakes every stream waiting on a session
+  m.http.stop();
+}
+
+bool HttpServer::is_running() const { return impl_->http.is_running(); }
+SessionManager& HttpServer::sessions() { return impl_->manager; }
+std::size_t HttpServer::open_streams() const { return impl_->streams.load(); }
+
+}  // namespace usv::server

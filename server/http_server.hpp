@@ -1,0 +1,57 @@
+// The HTTP API over the session manager. cpp-httplib stays inside
+// http_server.cpp (its <resolv.h> breaks Eigen when included first).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "server/session.hpp"
+
+namespace usv::server {
+
+// Renders a session's current state as PNG bytes; empty on failure with the
+// reason in `error`. Supplied by main() (the OSMesa render thread).
+using FrameFunction = std::function<std::vector<std::uint8_t>(const Sample&, const Params&,
+                                                              int width_px, int height_px,
+                                                              std::string& error)>;
+
+struct ServerOptions {
+  std::string host = "127.0.0.1";
+  int port = 8080;  // 0: any free port
+  std::string web_dir;  // static files; empty: none
+  std::size_t max_sessions = 256;
+  std::size_t max_streams = 256;
+  std::size_t extra_workers = 16;  // workers beyond the stream cap, for other requests
+  std::chrono::seconds idle_timeout{300};
+  std::size_t max_body_bytes = 16 * 1024;
+  FrameFunction frame;  // optional
+};
+
+class HttpServer {
+ public:
+  explicit HttpServer(ServerOptions options);
+  ~HttpServer();
+  HttpServer(const HttpServer&) = delete;
+  HttpServer& operator=(const HttpServer&) = delete;
+
+  // Binds the socket; returns the port, or -1 with a message in `error`.
+  int bind(std::string& error);
+  // Serves until stop(); call after bind().
+  void listen();
+  // Ends every stream and makes listen() return; safe from any thread.
+  void stop();
+  bool is_running() const;
+
+  SessionManager& sessions();
+  std::size_t open_streams() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace usv::server

@@ -1,0 +1,448 @@
+// The HTTP API on loopback, in process: every endpoint and bad-input class.
+#include "server_test_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace usv::server::testing {
+namespace {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+json get_json(const TestServer& s, const std::string& path, int* status = nullptr) {
+  auto r = s.client().Get(path);
+  if (!r) return json();
+  if (status) *status = r->status;
+  return json::parse(r->body, nullptr, false);
+}
+
+TEST(HttpServerTest, HealthAndSchemaDescribeTheServer) {
+  TestServer s;
+  int status = 0;
+  const json health = get_json(s, "/api/health", &status);
+  EXPECT_EQ(status, 200);
+  EXPECT_EQ(health["status"], "ok");
+  const json schema = get_json(s, "/api/schema", &status);
+  EXPECT_EQ(status, 200);
+  ASSERT_EQ(schema["params"].size(), param_table().size());
+  bool found_chi = false;
+  for (const json& row : schema["params"]) {
+    if (row["key"] == "chi") {
+      found_chi = true;
+      EXPECT_EQ(row["apply"], "live");
+      EXPECT_EQ(row["default"], 0.002);
+    }
+    if (row["key"] == "dt") {
+      EXPECT_EQ(row["apply"], "on-reset");
+    }
+  }
+  EXPECT_TRUE(found_chi);
+}
+
+TEST(HttpServerTest, CreateAnswersIdTokenAndParamsAndListHidesTokens) {
+  TestServer s;
+  const Created c = create_session(s, R"({"label": "teacher", "chi": 0.01})");
+  ASSERT_FALSE(c.id.empty());
+  EXPECT_GE(c.token.size(), 32u);  // 128 bits or more, hex
+  EXPECT_EQ(c.body["params"]["chi"], 0.01);
+  EXPECT_EQ(c.body["label"], "teacher");
+  EXPECT_EQ(c.body["status"], "running");
+  const Created other = create_session(s);
+  EXPECT_NE(other.token, c.token);
+  auto r = s.client().Get("/api/sessions");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->body.find(c.token), std::string::npos);
+  const json list = json::parse(r->body);
+  ASSERT_EQ(list["sessions"].size(), 2u);
+  for (const json& row : list["sessions"]) {
+    EXPECT_FALSE(row.contains("token"));
+    EXPECT_TRUE(row.contains("created"));
+    EXPECT_TRUE(row.contains("params"));
+  }
+}
+
+TEST(HttpServerTest, SessionRunsInRealTime) {
+  TestServer s;
+  const Created c = create_session(s);
+  const double t0 = get_json(s, "/api/sessions/" + c.id)["t"];
+  std::this_thread::sleep_for(500ms);
+  const json d = get_json(s, "/api/sessions/" + c.id);
+  const double advanced = d["t"].get<double>() - t0;
+  EXPECT_NEAR(advanced, 0.5, 0.15);
+  EXPECT_TRUE(d["sample"].contains("q_tau"));
+  EXPECT_GT(d["metrics"]["samples"].get<long long>(), 100);
+}
+
+struct BadBody {
+  const char* name;
+  std::string body;
+  int status;
+  const char* key;  // "" when no key is at fault
+};
+
+class BadCreateTest : public ::testing::TestWithParam<BadBody> {};
+
+TEST_P(BadCreateTest, IsRefusedWithAClearError) {
+  TestServer s;
+  const BadBody& b = GetParam();
+  auto r = s.client().Post("/api/sessions", b.body, "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, b.status) << r->body;
+  const json e = json::parse(r->body, nullptr, false);
+  ASSERT_TRUE(e.is_object()) << r->body;
+  EXPECT_FALSE(e["error"].get<std::string>().empty());
+  if (*b.key) {
+    EXPECT_EQ(e["key"], b.key);
+  }
+  EXPECT_EQ(s.server().sessions().size(), 0u);  // nothing was created
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Classes, BadCreateTest,
+    ::testing::Values(BadBody{"malformed", "{\"chi\": ", 400, ""},
+                      BadBody{"not_object", "[1, 2]", 400, ""},
+                      BadBody{"unknown_key", R"({"chii": 0.1})", 400, "chii"},
+                      BadBody{"wrong_type", R"({"chi": "0.1"})", 400, "chi"},
+                      BadBody{"bool", R"({"c1": true})", 400, "c1"},
+                      BadBody{"null_nan", R"({"c1": null})", 400, "c1"},
+                      BadBody{"out_of_range", R"({"chi": 5})", 400, "chi"},
+                      BadBody{"huge", R"({"c2": 1e400})", 400, ""},
+                      BadBody{"cross_field", R"({"varsigma": 0.0001})", 400, "varsigma"},
+                      BadBody{"bad_label", R"({"label": 7})", 400, "label"},
+                      BadBody{"duplicate", R"({"chi": 0.1, "chi": 0.2})", 400, ""},
+                      BadBody{"too_large", std::string(17 * 1024, ' '), 413, ""}),
+    [](const auto& info) { return info.param.name; });
+
+TEST(HttpServerTest, UnknownSessionIs404WithJson) {
+  TestServer s;
+  for (const char* path : {"/api/sessions/0123abcd", "/api/sessions/0123abcd/stream"}) {
+    int status = 0;
+    const json e = get_json(s, path, &status);
+    EXPECT_EQ(status, 404) << path;
+    EXPECT_TRUE(e.contains("error")) << path;
+  }
+  auto r = s.client().Patch("/api/sessions/0123abcd/params", bearer("x"), "{}", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 404);
+}
+
+TEST(HttpServerTest, ChangesNeedTheSessionsToken) {
+  TestServer s;
+  const Created a = create_session(s), b = create_session(s);
+  auto c = s.client();
+  const std::string params = "/api/sessions/" + a.id + "/params";
+  auto r = c.Patch(params, R"({"chi": 0.05})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 401);
+  r = c.Patch(params, bearer(b.token), R"({"chi": 0.05})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 403);
+  r = c.Post("/api/sessions/" + a.id + "/control", bearer(b.token), R"({"action": "pause"})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 403);
+  r = c.Delete("/api/sessions/" + a.id);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 401);
+  const json d = get_json(s, "/api/sessions/" + a.id);
+  EXPECT_EQ(d["params"]["chi"], 0.002);
+  EXPECT_EQ(d["status"], "running");
+  EXPECT_EQ(d["params_version"], 1);
+}
+
+TEST(HttpServerTest, PatchAppliesLiveKeysNowAndOnResetKeysOnReset) {
+  TestServer s;
+  const Created a = create_session(s);
+  std::this_thread::sleep_for(100ms);
+  auto c = s.client();
+  auto r = c.Patch("/api/sessions/" + a.id + "/params", bearer(a.token), R"({"chi": 0.05, "dt": 0.002})",
+                   "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  json ans = json::parse(r->body);
+  EXPECT_EQ(ans["params"]["chi"], 0.05);
+  EXPECT_EQ(ans["params"]["dt"], 0.001);  // in force until reset
+  EXPECT_EQ(ans["pending_on_reset"]["dt"], 0.002);
+  EXPECT_EQ(ans["params_version"], 2);
+  EXPECT_GT(ans["t"].get<double>(), 0.0);  // not restarted
+  r = c.Post("/api/sessions/" + a.id + "/control", bearer(a.token), R"({"action": "reset"})", "application/json");
+  ASSERT_TRUE(r);
+  ans = json::parse(r->body);
+  EXPECT_EQ(ans["params"]["dt"], 0.002);
+  EXPECT_TRUE(ans["pending_on_reset"].empty());
+  EXPECT_EQ(ans["params_version"], 3);
+}
+
+class BadPatchTest : public ::testing::TestWithParam<BadBody> {};
+
+TEST_P(BadPatchTest, IsRefusedAndChangesNothing) {
+  TestServer s;
+  const Created a = create_session(s);
+  const BadBody& b = GetParam();
+  auto r = s.client().Patch("/api/sessions/" + a.id + "/params", bearer(a.token), b.body, "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, b.status) << r->body;
+  const json e = json::parse(r->body, nullptr, false);
+  ASSERT_TRUE(e.is_object());
+  if (*b.key) {
+    EXPECT_EQ(e["key"], b.key);
+  }
+  const json d = get_json(s, "/api/sessions/" + a.id);
+  EXPECT_EQ(d["params_version"], 1);
+  EXPECT_EQ(d["params"], a.body["params"]);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Classes, BadPatchTest,
+    ::testing::Values(BadBody{"malformed", "{", 400, ""}, BadBody{"empty", "", 400, ""},
+                      BadBody{"not_object", "\"chi\"", 400, ""},
+                      BadBody{"unknown_key", R"({"label": "x"})", 400, "label"},
+                      BadBody{"wrong_type", R"({"scenario": 2})", 400, "scenario"},
+                      BadBody{"out_of_range", R"({"c1": -1})", 400, "c1"},
+                      BadBody{"partly_bad", R"({"chi": 0.01, "epsilon": 0})", 400, "epsilon"},
+                      BadBody{"too_large", "{\"chi\":" + std::string(20000, ' ') + "0.1}", 413, ""}),
+    [](const auto& info) { return info.param.name; });
+
+TEST(HttpServerTest, ControlPausesResumesStepsResetsAndScalesTime) {
+  TestServer s;
+  const Created a = create_session(s);
+  auto c = s.client();
+  const std::string ctl = "/api/sessions/" + a.id + "/control";
+  auto post = [&](const std::string& body) {
+    auto r = c.Post(ctl, bearer(a.token), body, "application/json");
+    return r ? std::make_pair(r->status, json::parse(r->body, nullptr, false)) : std::make_pair(0, json());
+  };
+  std::this_thread::sleep_for(100ms);
+  auto [st, paused] = post(R"({"action": "pause"})");
+  ASSERT_EQ(st, 200);
+  EXPECT_EQ(paused["status"], "paused");
+  const double t_paused = paused["t"];
+  std::this_thread::sleep_for(200ms);
+  EXPECT_EQ(get_json(s, "/api/sessions/" + a.id)["t"], t_paused);
+  auto [st2, stepped] = post(R"({"action": "step"})");
+  EXPECT_NEAR(stepped["t"].get<double>() - t_paused, 0.001, 1e-12);
+  auto [st3, resumed] = post(R"({"action": "resume", "time_scale": 5})");
+  EXPECT_EQ(resumed["status"], "running");
+  const double t_resumed = resumed["t"];
+  std::this_thread::sleep_for(400ms);
+  const double fast = get_json(s, "/api/sessions/" + a.id)["t"].get<double>() - t_resumed;
+  EXPECT_NEAR(fast, 2.0, 0.5);  // 5x for 0.4 s
+  auto [st4, reset] = post(R"({"action": "reset"})");
+  EXPECT_LT(reset["t"].get<double>(), 0.05);
+  EXPECT_EQ(post(R"({"action": "jump"})").first, 400);
+  EXPECT_EQ(post(R"({"time_scale": 100})").first, 400);
+  EXPECT_EQ(post(R"({"time_scale": "fast"})").first, 400);
+  EXPECT_EQ(post(R"({"action": "pause", "extra": 1})").first, 400);
+  EXPECT_EQ(post(R"({})").first, 400);
+}
+
+TEST(HttpServerTest, DeleteRemovesTheSessionAndEndsItsStream) {
+  TestServer s;
+  const Created a = create_session(s);
+  SseReader reader(s, "/api/sessions/" + a.id + "/stream");
+  ASSERT_TRUE(reader.wait_for([](const json&) { return true; }, 2s));
+  auto r = s.client().Delete("/api/sessions/" + a.id, bearer(a.token));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 204);
+  int status = 0;
+  get_json(s, "/api/sessions/" + a.id, &status);
+  EXPECT_EQ(status, 404);
+  for (int i = 0; i < 100 && !reader.done(); ++i) std::this_thread::sleep_for(10ms);
+  EXPECT_TRUE(reader.done());
+}
+
+TEST(StreamTest, EventsCarrySamplesMetricsStatusAndParamsVersion) {
+  TestServer s;
+  const Created a = create_session(s);
+  SseReader reader(s, "/api/sessions/" + a.id + "/stream");
+  std::this_thread::sleep_for(1100ms);
+  reader.close();
+  const auto events = reader.events();
+  ASSERT_GE(events.size(), 25u);  // ~30 a second
+  EXPECT_LE(events.size(), 40u);
+  long long rows = 0, prev_k = -1;
+  double prev_t = -1;
+  for (const auto& e : events) {
+    const json& d = e.data;
+    ASSERT_TRUE(d.contains("t") && d.contains("status") && d.contains("params_version") && d.contains("metrics"));
+    const json& smp = d["samples"];
+    ASSERT_EQ(smp["k"].size(), smp["psi"].size());
+    ASSERT_EQ(smp["k"].size(), smp["q_tau"].size());
+    for (std::size_t i = 0; i < smp["k"].size(); ++i) {
+      const long long k = smp["k"][i];
+      ASSERT_GT(k, prev_k);  // never repeats, never goes back
+      prev_k = k;
+      ASSERT_GT(smp["t"][i].get<double>(), prev_t);
+      prev_t = smp["t"][i];
+    }
+    rows += static_cast<long long>(smp["k"].size());
+    // The event's time is its newest sample's: the latest is never dropped.
+    if (!smp["t"].empty()) {
+      EXPECT_EQ(d["t"], smp["t"].back());
+    }
+  }
+  // 1000 samples a second are decimated to the ~250/s cap.
+  EXPECT_GT(rows, 150);
+  EXPECT_LT(rows, 400);
+}
+
+TEST(StreamTest, ClientCanAskForEverySampleUpToItsCap) {
+  TestServer s;
+  const Created a = create_session(s, R"({"dt": 0.01, "varsigma": 0.05, "epsilon": 0.05})");
+  SseReader reader(s, "/api/sessions/" + a.id + "/stream?rate=20&samples_per_s=500");
+  std::this_thread::sleep_for(800ms);
+  reader.close();
+  long long prev = -1, gaps = 0, rows = 0;
+  for (const auto& e : reader.events()) {
+    for (const auto& k : e.data["samples"]["k"]) {
+      if (prev >= 0 && k.get<long long>() != prev + 1) ++gaps;
+      prev = k;
+      ++rows;
+    }
+  }
+  EXPECT_GT(rows, 50);  // 100 samples/s under a 500/s cap: every one of them
+  EXPECT_LE(gaps, 1);   // at most the jump from the history to live
+}
+
+TEST(StreamTest, BadStreamQueriesAreRefused) {
+  TestServer s;
+  const Created a = create_session(s);
+  for (const char* q : {"?rate=0", "?rate=61", "?rate=abc", "?samples_per_s=0"}) {
+    int status = 0;
+    const json e = get_json(s, "/api/sessions/" + a.id + "/stream" + q, &status);
+    EXPECT_EQ(status, 400) << q;
+    EXPECT_TRUE(e.contains("key")) << q;
+  }
+}
+
+TEST(StreamTest, ParameterChangeReachesTheStreamWithoutRestart) {
+  TestServer s;
+  const Created a = create_session(s);
+  SseReader reader(s, "/api/sessions/" + a.id + "/stream");
+  ASSERT_TRUE(reader.wait_for([](const json& d) { return d["t"].get<double>() > 0.3; }, 3s));
+  auto r = s.client().Patch("/api/sessions/" + a.id + "/params", bearer(a.token), R"({"chi": 0.1})",
+                            "application/json");
+  ASSERT_TRUE(r);
+  const auto patched_at = std::chrono::steady_clock::now();
+  SseReader::Event ev;
+  ASSERT_TRUE(reader.wait_for([](const json& d) { return d["params_version"] == 2; }, 2s, &ev));
+  EXPECT_LT(ev.at - patched_at, 100ms);
+  // Later samples sit on the new, coarse grid, and time went on (no restart).
+  SseReader::Event later;
+  ASSERT_TRUE(reader.wait_for(
+      [](const json& d) { return d["params_version"] == 2 && d["samples"]["k"].size() > 2; }, 2s, &later));
+  std::this_thread::sleep_for(200ms);
+  const auto events = reader.events();
+  const json& last = events.back().data["samples"];
+  ASSERT_FALSE(last["q_psi"].empty());
+  for (const auto& q : last["q_psi"]) {
+    const double level = q.get<double>() / 0.1;
+    EXPECT_NEAR(level, std::round(level), 1e-9);
+  }
+  EXPECT_GT(events.back().data["t"].get<double>(), 0.3);
+}
+
+TEST(StreamTest, DivergenceIsReportedOnceAndTheRunStops) {
+  TestServer s;
+  const Created a = create_session(s, R"({"dt": 0.01})");  // unstable for the paper's gains
+  SseReader reader(s, "/api/sessions/" + a.id + "/stream");
+  SseReader::Event ev;
+  ASSERT_TRUE(reader.wait_for([](const json& d) { return d["status"] == "diverged"; }, 5s, &ev));
+  EXPECT_NE(ev.data["reason"].get<std::string>().find("unstable"), std::string::npos);
+  const double t_div = ev.data["t"];
+  std::this_thread::sleep_for(1200ms);
+  int diverged_events = 0;
+  for (const auto& e : reader.events()) {
+    diverged_events += e.data["status"] == "diverged";
+    for (const auto& col : e.data["samples"].items()) {
+      for (const auto& v : col.value()) ASSERT_TRUE(v.is_number());  // never null (non-finite)
+    }
+  }
+  EXPECT_EQ(diverged_events, 1);
+  EXPECT_GE(reader.heartbeats(), 1);  // the stream stays open
+  EXPECT_EQ(get_json(s, "/api/sessions/" + a.id)["t"], t_div);
+  // Reset after fixing dt recovers the session.
+  auto c = s.client();
+  c.Patch("/api/sessions/" + a.id + "/params", bearer(a.token), R"({"dt": 0.001})", "application/json");
+  auto r = c.Post("/api/sessions/" + a.id + "/control", bearer(a.token), R"({"action": "reset"})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(json::parse(r->body)["status"], "running");
+  EXPECT_TRUE(reader.wait_for([](const json& d) { return d["status"] == "running"; }, 2s));
+}
+
+TEST(StreamTest, PausedSessionSendsHeartbeats) {
+  TestServer s;
+  const Created a = create_session(s);
+  auto r = s.client().Post("/api/sessions/" + a.id + "/control", bearer(a.token), R"({"action": "pause"})",
+                           "application/json");
+  ASSERT_TRUE(r);
+  SseReader reader(s, "/api/sessions/" + a.id + "/stream");
+  std::this_thread::sleep_for(2300ms);
+  EXPECT_GE(reader.heartbeats(), 2);
+  EXPECT_LE(reader.events().size(), 2u);  // the first event only: nothing new to say
+}
+
+TEST(LimitsTest, StreamsBeyondTheCapGet503AtOnce) {
+  ServerOptions o;
+  o.max_streams = 2;
+  TestServer s(o);
+  const Created a = create_session(s);
+  SseReader r1(s, "/api/sessions/" + a.id + "/stream"), r2(s, "/api/sessions/" + a.id + "/stream");
+  ASSERT_TRUE(r1.wait_for([](const json&) { return true; }, 2s));
+  ASSERT_TRUE(r2.wait_for([](const json&) { return true; }, 2s));
+  const auto t0 = std::chrono::steady_clock::now();
+  int status = 0;
+  const json e = get_json(s, "/api/sessions/" + a.id + "/stream", &status);
+  EXPECT_EQ(status, 503);
+  EXPECT_NE(e["error"].get<std::string>().find("maximum"), std::string::npos);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s);
+  // Other requests are still served while the streams are open.
+  EXPECT_EQ(get_json(s, "/api/health", &status)["streams"], 2);
+  EXPECT_EQ(status, 200);
+}
+
+TEST(LimitsTest, SessionsBeyondTheCapGet503) {
+  ServerOptions o;
+  o.max_sessions = 2;
+  TestServer s(o);
+  create_session(s);
+  create_session(s);
+  auto r = s.client().Post("/api/sessions", "{}", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 503);
+  EXPECT_TRUE(json::parse(r->body).contains("error"));
+}
+
+TEST(LimitsTest, IdleSessionsAreReclaimed) {
+  ServerOptions o;
+  o.idle_timeout = std::chrono::seconds(1);
+  TestServer s(o);
+  const Created a = create_session(s);
+  const Created watched = create_session(s);
+  SseReader reader(s, "/api/sessions/" + watched.id + "/stream");
+  std::this_thread::sleep_for(2600ms);
+  int status = 0;
+  get_json(s, "/api/sessions/" + a.id, &status);
+  EXPECT_EQ(status, 404);
+  get_json(s, "/api/sessions/" + watched.id, &status);
+  EXPECT_EQ(status, 200);  // a session with an open stream stays
+}
+
+TEST(ShutdownTest, StopWithStreamsOpenIsPrompt) {
+  auto s = std::make_unique<TestServer>();
+  std::vector<std::unique_ptr<SseReader>> readers;
+  for (int i = 0; i < 8; ++i) {
+    const Created a = create_session(*s);
+    readers.push_back(std::make_unique<SseReader>(*s, "/api/sessions/" + a.id + "/stream"));
+  }
+  for (auto& r : readers) ASSERT_TRUE(r->wait_for([](const json&) { return true; }, 2s));
+  EXPECT_LT(s->stop_and_join(), 500ms);
+  for (auto& r : readers) {
+    for (int i = 0; i < 100 && !r->done(); ++i) std::this_thread::sleep_for(10ms);
+    EXPECT_TRUE(r->done());
+  }
+}
+
+}  // namespace
+}  // namespace usv::server::testing
