@@ -16,3 +16,10 @@ set_tests_properties(cli.usv_sim PROPERTIES LABELS unit)
 add_executable(server_tests server/http_server_test.cpp)
 target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB GTest::gtest_main usv_options)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
+
+# The load program in a short bounded mode: it checks behaviour (every stream
+# connects, sessions keep real time, SIGTERM exits cleanly); its timing figures
+# are printed for the record, not asserted (docs/BENCHMARKS.md has the full run).
+add_test(NAME load.short COMMAND usv-load --server $<TARGET_FILE:usv-server>
+         --clients 20 --seconds 3 --churn 200 --probes 10 --check)
+set_tests_properties(load.short PROPERTIES LABELS load TIMEOUT 120)

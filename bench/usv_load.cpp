@@ -1,0 +1,402 @@
+// usv-load: a bounded load program for usv-server. It starts the server as a
+// child process on a free loopback port, then measures, in phases:
+//   1. churn:  N cycles of create session / open stream / first event / close / delete,
+//              with the server's threads and resident memory before and after;
+//   2. load:   C concurrent streaming clients, each on its own session at 30 events/s,
+//              plus a /api/health poller and parameter-change probes, for S seconds;
+//   3. stop:   SIGTERM with all C streams open, and the time to a clean exit.
+// Every loop is bounded in count and time; all traffic stays on 127.0.0.1.
+//
+//   build/bin/usv-load --server build/bin/usv-server --clients 200 --seconds 20 --churn 1000
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <httplib.h>
+
+extern char** environ;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(p / 100.0 * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+struct ProcStats {
+  double cpu_s = 0;  // user + system
+  long rss_kb = 0;
+  long threads = 0;
+};
+
+ProcStats proc_stats(pid_t pid) {
+  ProcStats s;
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(status, line);) {
+    if (line.rfind("VmRSS:", 0) == 0) s.rss_kb = std::stol(line.substr(6));
+    if (line.rfind("Threads:", 0) == 0) s.threads = std::stol(line.substr(8));
+  }
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string all((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  const auto close = all.rfind(')');
+  if (close != std::string::npos) {
+    std::istringstream rest(all.substr(close + 2));
+    std::string field;
+    unsigned long utime = 0, stime = 0;
+    for (int i = 3; i <= 15 && rest >> field; ++i) {
+      if (i == 14) utime = std::stoul(field);
+      if (i == 15) stime = std::stoul(field);
+    }
+    s.cpu_s = static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+  }
+  return s;
+}
+
+// Reads the number after the last "key": in a JSON text without parsing it
+// all. The server writes keys in sorted order, so the event's own "t" comes
+// after the "samples" object's "t" column.
+bool find_number(const std::string& text, const char* key, double& out) {
+  const std::string k = std::string("\"") + key + "\":";
+  const auto pos = text.rfind(k);
+  if (pos == std::string::npos) return false;
+  out = std::strtod(text.c_str() + pos + k.size(), nullptr);
+  return true;
+}
+
+struct Options {
+  std::string server = "build/bin/usv-server";
+  int clients = 200;
+  double seconds = 20;
+  int churn = 1000;
+  int probes = 100;
+  bool check = false;  // test mode: exit 1 unless the run behaved (no timing asserts)
+};
+
+struct Server {
+  pid_t pid = -1;
+  int port = -1;
+};
+
+Server start_server(const Options& o) {
+  int out[2];
+  if (pipe(out) != 0) return {};
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_adddup2(&fa, out[1], STDOUT_FILENO);
+  posix_spawn_file_actions_addclose(&fa, out[0]);
+  // Room above the load for streams whose clients just left: a closed stream
+  // holds its slot until the server notices (within ~50 ms).
+  const std::string streams = std::to_string(o.clients + 100), sessions = std::to_string(o.clients + 50);
+  std::vector<std::string> args = {o.server, "--host", "127.0.0.1", "--port", "0",
+                                   "--max-streams", streams, "--max-sessions", sessions};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  Server s;
+  if (posix_spawn(&s.pid, o.server.c_str(), &fa, nullptr, argv.data(), environ) != 0) s.pid = -1;
+  posix_spawn_file_actions_destroy(&fa);
+  close(out[1]);
+  // The server prints "usv-server: serving http://127.0.0.1:PORT/".
+  std::string line;
+  char c;
+  while (s.pid > 0 && read(out[0], &c, 1) == 1 && c != '\n') line += c;
+  close(out[0]);
+  const auto colon = line.rfind(':');
+  if (colon != std::string::npos) s.port = std::atoi(line.c_str() + colon + 1);
+  return s;
+}
+
+struct Session {
+  std::string id, token;
+};
+
+Session create(httplib::Client& c) {
+  auto r = c.Post("/api/sessions", "{}", "application/json");
+  if (!r || r->status != 201) return {};
+  const json j = json::parse(r->body);
+  return {j["id"], j["token"]};
+}
+
+// One streaming client: records its event arrival times and sim times, and
+// notices when a target params_version shows up.
+struct Client {
+  Session session;
+  std::vector<double> gaps_ms;
+  double first_t = -1, last_t = -1;
+  Clock::time_point first_at, last_at;
+  long events = 0;
+  std::atomic<int> target_version{0};
+  std::atomic<int> seen_version{0};
+  std::atomic<long long> probe_start_ns{0};
+  std::vector<double> probe_ms;
+  std::atomic<bool> connected{false};
+  std::thread thread;
+  std::unique_ptr<httplib::Client> http;
+};
+
+void run_client(Client& cl, int port, const std::atomic<bool>& stop, std::mutex& probe_mutex) {
+  cl.http = std::make_unique<httplib::Client>("127.0.0.1", port);
+  cl.http->set_read_timeout(10, 0);
+  std::string buffer;
+  Clock::time_point prev{};
+  cl.http->Get("/api/sessions/" + cl.session.id + "/stream", [&](const char* data, std::size_t len) {
+    buffer.append(data, len);
+    for (std::size_t end; (end = buffer.find("\n\n")) != std::string::npos;) {
+      const std::string frame = buffer.substr(0, end);
+      buffer.erase(0, end + 2);
+      const auto data_pos = frame.find("data: ");
+      if (data_pos == std::string::npos) continue;
+      const auto now = Clock::now();
+      cl.connected = true;
+      double t = 0, version = 0;
+      find_number(frame, "t", t);
+      find_number(frame, "params_version", version);
+      cl.seen_version = static_cast<int>(version);
+      if (cl.events++ > 0) cl.gaps_ms.push_back(std::chrono::duration<double, std::milli>(now - prev).count());
+      prev = now;
+      if (cl.first_t < 0) {
+        cl.first_t = t;
+        cl.first_at = now;
+      }
+      cl.last_t = t;
+      cl.last_at = now;
+      const int target = cl.target_version.load();
+      if (target > 0 && version >= target) {
+        const long long start = cl.probe_start_ns.load();
+        const double latency = (std::chrono::duration<double, std::nano>(now.time_since_epoch()).count() -
+                                static_cast<double>(start)) / 1e6;
+        std::lock_guard lock(probe_mutex);
+        cl.probe_ms.push_back(latency);
+        cl.target_version = 0;
+      }
+    }
+    return !stop.load();
+  });
+}
+
+int run(const Options& o) {
+  const Server srv = start_server(o);
+  if (srv.pid <= 0 || srv.port <= 0) {
+    std::cerr << "usv-load: could not start " << o.server << "\n";
+    return 2;
+  }
+  std::printf("server pid %d on 127.0.0.1:%d\n", srv.pid, srv.port);
+  bool ok = true;
+  httplib::Client control("127.0.0.1", srv.port);
+  control.set_read_timeout(5, 0);
+
+  // Phase 1: connect/disconnect churn.
+  auto churn_cycles = [&](int n) {
+    int failures = 0;
+    for (int i = 0; i < n; ++i) {
+      const Session s = create(control);
+      if (s.id.empty()) {
+        std::fprintf(stderr, "churn %d: create failed\n", i);
+        ++failures;
+        continue;
+      }
+      httplib::Client c("127.0.0.1", srv.port);
+      c.set_read_timeout(5, 0);
+      bool got = false;
+      auto res = c.Get("/api/sessions/" + s.id + "/stream", [&](const char* data, std::size_t len) {
+        got = std::string(data, len).find("data: ") != std::string::npos;
+        return !got;  // close after the first event
+      });
+      if (!got) {
+        std::fprintf(stderr, "churn %d: no first event (%s)\n", i,
+                     res ? std::to_string(res->status).c_str() : httplib::to_string(res.error()).c_str());
+        ++failures;
+      }
+      control.Delete("/api/sessions/" + s.id, {{"Authorization", "Bearer " + s.token}});
+    }
+    return failures;
+  };
+  if (o.churn > 0) {
+    const int warm = std::min(300, o.churn);  // every worker thread has its malloc arena after this
+    churn_cycles(warm);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // let closed streams' workers return
+    const ProcStats before = proc_stats(srv.pid);
+    const auto t0 = Clock::now();
+    const int failures = churn_cycles(o.churn);
+    const double took = ms_since(t0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    const ProcStats after = proc_stats(srv.pid);
+    std::printf("churn: %d cycles in %.0f ms, %d failed; threads %ld -> %ld; RSS %ld -> %ld KB\n", o.churn,
+                took, failures, before.threads, after.threads, before.rss_kb, after.rss_kb);
+    if (failures > 0 || after.threads > before.threads) ok = false;
+  }
+
+  // Phase 2: C streaming clients, each on its own session.
+  std::vector<std::unique_ptr<Client>> clients;
+  for (int i = 0; i < o.clients; ++i) {
+    auto cl = std::make_unique<Client>();
+    cl->session = create(control);
+    if (cl->session.id.empty()) {
+      std::cerr << "usv-load: session " << i << " was refused\n";
+      ok = false;
+      break;
+    }
+    clients.push_back(std::move(cl));
+  }
+  std::atomic<bool> stop{false};
+  std::mutex probe_mutex;
+  for (auto& cl : clients) {
+    Client* c = cl.get();
+    c->thread = std::thread([c, &srv, &stop, &probe_mutex] { run_client(*c, srv.port, stop, probe_mutex); });
+  }
+  const auto connect_deadline = Clock::now() + std::chrono::seconds(20);
+  while (Clock::now() < connect_deadline &&
+         !std::all_of(clients.begin(), clients.end(), [](const auto& c) { return c->connected.load(); })) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const long connected = std::count_if(clients.begin(), clients.end(), [](const auto& c) { return c->connected.load(); });
+  std::printf("load: %ld/%d streams connected\n", connected, o.clients);
+  if (connected != o.clients) ok = false;
+  // Measure a steady window: forget what came before it.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const ProcStats start = proc_stats(srv.pid);
+  const auto window_start = Clock::now();
+
+  std::vector<double> health_ms;
+  std::thread health([&] {
+    httplib::Client h("127.0.0.1", srv.port);
+    h.set_read_timeout(5, 0);
+    while (!stop.load() && ms_since(window_start) < o.seconds * 1000) {
+      const auto t0 = Clock::now();
+      auto r = h.Get("/api/health");
+      if (r && r->status == 200) health_ms.push_back(ms_since(t0));
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  // Parameter-change probes, spread over the window, each on another session.
+  int probes_sent = 0;
+  httplib::Client probe("127.0.0.1", srv.port);
+  probe.set_read_timeout(5, 0);
+  const double probe_every_ms = o.seconds * 1000 / (o.probes + 1);
+  for (int p = 0; p < o.probes && !clients.empty(); ++p) {
+    while (ms_since(window_start) < (p + 1) * probe_every_ms) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    Client& cl = *clients[static_cast<std::size_t>(p) % clients.size()];
+    if (cl.target_version.load() != 0) continue;  // a probe still in flight there
+    const double chi = (p % 2 == 0) ? 0.01 : 0.002;
+    // This program is the session's only writer: the change will be version seen + 1.
+    // The stream may carry it before the PATCH answer arrives, so arm the probe first.
+    cl.probe_start_ns = static_cast<long long>(std::chrono::duration<double, std::nano>(Clock::now().time_since_epoch()).count());
+    cl.target_version = cl.seen_version.load() + 1;
+    auto r = probe.Patch("/api/sessions/" + cl.session.id + "/params",
+                         {{"Authorization", "Bearer " + cl.session.token}},
+                         json{{"chi", chi}}.dump(), "application/json");
+    if (r && r->status == 200) {
+      ++probes_sent;
+    } else {
+      cl.target_version = 0;
+    }
+  }
+  while (ms_since(window_start) < o.seconds * 1000) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  health.join();
+  const double window_s = ms_since(window_start) / 1000;
+  const ProcStats end = proc_stats(srv.pid);
+
+  std::vector<double> gaps, probe_lat, rtf;
+  for (auto& cl : clients) {
+    std::lock_guard lock(probe_mutex);
+    gaps.insert(gaps.end(), cl->gaps_ms.begin(), cl->gaps_ms.end());
+    probe_lat.insert(probe_lat.end(), cl->probe_ms.begin(), cl->probe_ms.end());
+    const double wall = std::chrono::duration<double>(cl->last_at - cl->first_at).count();
+    if (wall > 0) rtf.push_back((cl->last_t - cl->first_t) / wall);
+  }
+  const double cpu = (end.cpu_s - start.cpu_s) / window_s;
+  std::printf("load: %d clients for %.1f s\n", o.clients, window_s);
+  std::printf("  event gap ms: p50 %.1f  p99 %.1f  max %.1f  (%zu gaps; target p99 < 70)\n",
+              percentile(gaps, 50), percentile(gaps, 99), percentile(gaps, 100), gaps.size());
+  std::printf("  health ms:    p50 %.2f  p99 %.2f  max %.2f  (%zu requests; target p99 < 50)\n",
+              percentile(health_ms, 50), percentile(health_ms, 99), percentile(health_ms, 100), health_ms.size());
+  std::printf("  param change -> stream ms: p50 %.1f  p99 %.1f  max %.1f  (%zu of %d probes; target p99 < 50)\n",
+              percentile(probe_lat, 50), percentile(probe_lat, 99), percentile(probe_lat, 100), probe_lat.size(),
+              probes_sent);
+  std::printf("  real-time factor over the run: min %.3f  median %.3f  max %.3f\n", percentile(rtf, 0),
+              percentile(rtf, 50), percentile(rtf, 100));
+  std::printf("  server CPU %.0f%% of one core (%.2f%% per session); RSS %ld KB (%.0f KB per session); threads %ld\n",
+              cpu * 100, cpu * 100 / std::max(1, o.clients), end.rss_kb,
+              static_cast<double>(end.rss_kb) / std::max(1, o.clients), end.threads);
+  if (gaps.empty() || health_ms.empty() || (o.probes > 0 && probe_lat.empty())) ok = false;
+  if (!rtf.empty() && percentile(rtf, 0) < 0.9) ok = false;  // a session fell out of real time
+
+  // Phase 3: SIGTERM with every stream open.
+  const auto t_term = Clock::now();
+  kill(srv.pid, SIGTERM);
+  int status = 0;
+  pid_t done = 0;
+  while ((done = waitpid(srv.pid, &status, WNOHANG)) == 0 && ms_since(t_term) < 10000) {
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  const double exit_ms = ms_since(t_term);
+  if (done == 0) {
+    kill(srv.pid, SIGKILL);  // our own child, by pid
+    waitpid(srv.pid, &status, 0);
+  }
+  const bool clean = done == srv.pid && WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  std::printf("stop: SIGTERM with %ld streams open -> exit %s in %.0f ms (target < 500)\n", connected,
+              clean ? "0" : "NOT CLEAN", exit_ms);
+  if (!clean) ok = false;
+  stop = true;
+  for (auto& cl : clients) {
+    if (cl->http) cl->http->stop();
+    if (cl->thread.joinable()) cl->thread.join();
+  }
+  if (o.check) std::printf("%s\n", ok ? "usv-load: behaved" : "usv-load: FAILED");
+  return o.check && !ok ? 1 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](double lo, double hi) {
+      if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
+      const double v = std::stod(argv[++i]);
+      if (!(v >= lo && v <= hi)) throw std::invalid_argument(a + " is out of range");
+      return v;
+    };
+    try {
+      if (a == "--server" && i + 1 < argc) o.server = argv[++i];
+      else if (a == "--clients") o.clients = static_cast<int>(value(1, 1000));
+      else if (a == "--seconds") o.seconds = value(1, 600);
+      else if (a == "--churn") o.churn = static_cast<int>(value(0, 100000));
+      else if (a == "--probes") o.probes = static_cast<int>(value(0, 10000));
+      else if (a == "--check") o.check = true;
+      else throw std::invalid_argument("unknown flag " + a);
+    } catch (const std::exception& e) {
+      std::cerr << "usv-load: " << e.what()
+                << "\nusage: usv-load [--server PATH] [--clients N] [--seconds S] [--churn N] [--probes N] [--check]\n";
+      return 2;
+    }
+  }
+  signal(SIGPIPE, SIG_IGN);
+  return run(o);
+}
