@@ -23,3 +23,22 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
 add_test(NAME load.short COMMAND usv-load --server $<TARGET_FILE:usv-server>
          --clients 20 --seconds 3 --churn 200 --probes 10 --check)
 set_tests_properties(load.short PROPERTIES LABELS load TIMEOUT 120)
+
+# render tests link only the render library and GoogleTest.
+add_executable(render_tests render/render_test.cpp)
+target_link_libraries(render_tests PRIVATE usv_render GTest::gtest_main usv_options)
+target_compile_definitions(render_tests PRIVATE USV_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
+
+# Paper scenario 1 at t = 0, 5, 50 through the snapshot tool, as CI runs it.
+add_test(NAME snapshot.paper1_golden
+         COMMAND usv-snapshot --scenario paper-1 --at 0,5,50 --size 256x256
+                 --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/paper1 --tolerance 2
+                 --out ${CMAKE_BINARY_DIR}/snapshot-failures)
+# A missing golden is a failure, not a pass.
+add_test(NAME snapshot.missing_golden_fails
+         COMMAND usv-snapshot --at 0 --size 64x64 --compare ${CMAKE_BINARY_DIR}/no-such-golden
+                 --out ${CMAKE_BINARY_DIR}/snapshot-missing)
+set_tests_properties(snapshot.missing_golden_fails PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(snapshot.paper1_golden snapshot.missing_golden_fails PROPERTIES
+                     LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)

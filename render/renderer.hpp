@@ -1,0 +1,36 @@
+// Turns a Scene into pixels. One backend today (OSMesa, CPU llvmpipe); the
+// interface leaves room for an EGL-surfaceless one without touching callers.
+// A Renderer and its GL context belong to the thread that made it.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "render/scene.hpp"
+
+namespace usv::render {
+
+class Renderer {
+ public:
+  virtual ~Renderer() = default;
+  // Draws `scene` at width x height (16..4096); false with a reason on failure.
+  virtual bool render(const Scene& scene, int width_px, int height_px, Image& out,
+                      std::string& error) = 0;
+  virtual std::string gl_renderer() const = 0;  // glGetString(GL_RENDERER)
+  virtual std::string gl_version() const = 0;   // glGetString(GL_VERSION)
+  virtual std::string backend() const = 0;      // "osmesa"
+};
+
+// A core-profile OSMesa context with a 4x multisampled framebuffer, made
+// current on the calling thread. nullptr with a reason on failure.
+std::unique_ptr<Renderer> make_osmesa_renderer(std::string& error);
+
+// The geometry of a scene as coloured triangles in pixel coordinates (x right,
+// y down): what every backend draws. Exposed for tests.
+struct Vertex {
+  float x, y;
+  float r, g, b, a;
+};
+std::vector<Vertex> scene_triangles(const Scene& scene, int width_px, int height_px);
+
+}  // namespace usv::render

@@ -1,0 +1,34 @@
+// What the ship picture shows: a plain struct, no simulation internals.
+// Angles in degrees, compass convention: 0 is up (north), positive clockwise.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace usv::render {
+
+struct Scene {
+  double psi_deg = 0;           // heading
+  double psi_d_deg = 0;         // desired heading
+  double rudder_deg = 0;        // rudder angle applied, Q(tau) after any limit
+  double rudder_command_deg = 0;  // what the controller asked for (tau), for "saturated"
+  double rudder_limit_deg = 35;   // gauge range and physical limit
+  double r_deg_s = 0;           // yaw rate (drawn as a turn-rate arc)
+  double t_s = 0;               // sim time (tick marks along the gauge's base)
+  double chi = 0;               // quantization step (drawn as the gauge's grid)
+  std::vector<double> trail_psi_deg;  // past headings, oldest first
+};
+
+// True when the command exceeds what the rudder can do.
+inline bool saturated(const Scene& s) {
+  return s.rudder_command_deg > s.rudder_limit_deg || s.rudder_command_deg < -s.rudder_limit_deg;
+}
+
+// Top-down RGBA pixels, row 0 at the top.
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgba;  // width * height * 4
+};
+
+}  // namespace usv::render

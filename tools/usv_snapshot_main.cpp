@@ -1,0 +1,225 @@
+// usv-snapshot: runs the simulation headless and renders the ship at chosen
+// sim times with OSMesa, for golden-image regression.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include "render/compare.hpp"
+#include "render/png.hpp"
+#include "render/renderer.hpp"
+#include "tools/scene_adapter.hpp"
+#include "tools/usv_io.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace io = usv::io;
+using usv::ParamError;
+
+constexpr std::array<std::string_view, 6> kValueFlags = {"at", "size", "out", "compare", "tolerance",
+                                                         "max-diff-pixels"};
+constexpr std::array<std::string_view, 1> kBoolFlags = {"update"};
+
+void print_help() {
+  std::cout << "usage: usv-snapshot [--<key> <value> ...] [--config FILE.json] --at T1,T2,...\n"
+               "                    [--size WxH] [--out DIR]\n"
+               "                    [--compare GOLDEN_DIR [--tolerance N] [--max-diff-pixels M] [--update]]\n\n"
+               "Renders the ship at each sim time T (the sample k = round(T/dt)) to DIR/t_T.png and\n"
+               "writes DIR/manifest.json (parameters, times, renderer strings).\n"
+               "  --size WxH          image size, 16..4096 a side (default 640x480)\n"
+               "  --out DIR           where frames go (default snapshot-out)\n"
+               "  --compare DIR       compare with DIR's golden frames: exit 0 if every frame matches,\n"
+               "                      1 otherwise; OUT gets each failing frame and a -diff.png\n"
+               "  --tolerance N       largest per-channel difference that still matches (default 2)\n"
+               "  --max-diff-pixels M pixels allowed beyond the tolerance (default 0)\n"
+               "  --update            with --compare: rewrite the golden set instead\n\n"
+               "Parameters:\n"
+            << io::params_help();
+}
+
+int fail_usage(const std::vector<ParamError>& errors) {
+  for (const auto& e : errors) std::cerr << "usv-snapshot: " << e.message << "\n";
+  std::cerr << "usv-snapshot: nothing was written (see --help)\n";
+  return 2;
+}
+
+bool write_file(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  return static_cast<bool>(out);
+}
+
+bool read_bytes(const fs::path& path, std::vector<std::uint8_t>& out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  out.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return true;
+}
+
+bool parse_int(const std::string& s, long lo, long hi, long& out) {
+  try {
+    std::size_t used = 0;
+    out = std::stol(s, &used);
+    return used == s.size() && out >= lo && out <= hi;
+  } catch (...) {
+    return false;
+  }
+}
+
+std::string frame_name(double t) { return "t_" + usv::format_number(t) + ".png"; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  io::CliParse cli = io::parse_cli(argc, argv, kValueFlags, kBoolFlags);
+  if (cli.help) {
+    print_help();
+    return 0;
+  }
+  std::vector<double> times;
+  long width = 640, height = 480, tolerance = 2, max_diff = 0;
+  std::string out_dir = "snapshot-out", golden_dir;
+  bool update = false;
+  for (const auto& [name, value] : cli.other) {
+    if (name == "at") {
+      std::size_t pos = 0;
+      while (pos <= value.size()) {
+        const std::size_t comma = std::min(value.find(',', pos), value.size());
+        usv::Params probe;
+        const std::string item = value.substr(pos, comma - pos);
+        if (auto e = usv::set_param_from_text(probe, "duration", item)) {
+          cli.errors.push_back({"at", "--at takes sim times in seconds, like 0,5,50; '" + item + "' is not one"});
+        } else if (probe.duration < 0 || !std::isfinite(probe.duration)) {
+          cli.errors.push_back({"at", "--at times must be finite and >= 0"});
+        } else {
+          times.push_back(probe.duration);
+        }
+        pos = comma + 1;
+      }
+    } else if (name == "size") {
+      const auto x = value.find('x');
+      if (x == std::string::npos || !parse_int(value.substr(0, x), 16, 4096, width) ||
+          !parse_int(value.substr(x + 1), 16, 4096, height)) {
+        cli.errors.push_back({"size", "--size takes WxH with 16..4096 a side, like 640x480"});
+      }
+    } else if (name == "out") {
+      out_dir = value;
+    } else if (name == "compare") {
+      golden_dir = value;
+    } else if (name == "tolerance" && !parse_int(value, 0, 255, tolerance)) {
+      cli.errors.push_back({"tolerance", "--tolerance takes 0..255"});
+    } else if (name == "max-diff-pixels" && !parse_int(value, 0, 1L << 30, max_diff)) {
+      cli.errors.push_back({"max-diff-pixels", "--max-diff-pixels takes a whole number >= 0"});
+    } else if (name == "update") {
+      update = true;
+    }
+  }
+  if (times.empty() && cli.errors.empty()) cli.errors.push_back({"at", "--at is required, like --at 0,5,50"});
+  if (update && golden_dir.empty()) cli.errors.push_back({"update", "--update goes with --compare DIR"});
+  if (!cli.errors.empty()) return fail_usage(cli.errors);
+
+  std::string error;
+  auto renderer = usv::render::make_osmesa_renderer(error);
+  if (!renderer) {
+    std::cerr << "usv-snapshot: " << error << "\n";
+    return 1;
+  }
+
+  // Simulate up to the last time, keeping the sample at each requested one.
+  const usv::Params& p = cli.params;
+  std::map<long long, std::vector<double>> wanted;  // k -> times asking for it
+  for (double t : times) wanted[std::llround(t / p.dt)].push_back(t);
+  struct Frame {
+    double t;
+    usv::render::Scene scene;
+  };
+  std::vector<Frame> frames;
+  usv::HeadingTrail trail;
+  usv::Simulation sim(p);
+  const long long last_k = wanted.rbegin()->first;
+  for (;;) {
+    const usv::Sample& s = sim.sample();
+    trail.add(s);
+    if (auto it = wanted.find(s.k); it != wanted.end()) {
+      for (double t : it->second) frames.push_back({t, usv::make_scene(s, p, trail.points())});
+    }
+    if (s.k >= last_k) break;
+    sim.step();
+    if (sim.status() == usv::RunStatus::kDiverged) {
+      std::cerr << "usv-snapshot: the run diverged before t = " << times.back() << ": "
+                << sim.divergence_reason() << "\n";
+      return 3;
+    }
+  }
+  std::sort(frames.begin(), frames.end(), [](const Frame& a, const Frame& b) { return a.t < b.t; });
+
+  const fs::path target = update ? fs::path(golden_dir) : fs::path(out_dir);
+  std::error_code ec;
+  fs::create_directories(target, ec);
+  if (ec) {
+    std::cerr << "usv-snapshot: cannot create " << target << ": " << ec.message() << "\n";
+    return 1;
+  }
+  const bool comparing = !golden_dir.empty() && !update;
+  int failures = 0;
+  io::json manifest = {{"params", io::params_to_json(p)},
+                       {"size", {width, height}},
+                       {"backend", renderer->backend()},
+                       {"gl_renderer", renderer->gl_renderer()},
+                       {"gl_version", renderer->gl_version()},
+                       {"frames", io::json::array()}};
+  for (const Frame& f : frames) {
+    usv::render::Image img;
+    if (!renderer->render(f.scene, static_cast<int>(width), static_cast<int>(height), img, error)) {
+      std::cerr << "usv-snapshot: rendering t = " << f.t << " failed: " << error << "\n";
+      return 1;
+    }
+    const std::vector<std::uint8_t> png = usv::render::encode_png(img);
+    const std::string name = frame_name(f.t);
+    manifest["frames"].push_back({{"t", f.t}, {"file", name}, {"psi", f.scene.psi_deg},
+                                  {"psi_d", f.scene.psi_d_deg}, {"rudder", f.scene.rudder_deg}});
+    if (!comparing) {
+      if (!write_file(target / name, png)) {
+        std::cerr << "usv-snapshot: cannot write " << (target / name) << "\n";
+        return 1;
+      }
+      continue;
+    }
+    std::vector<std::uint8_t> golden_bytes;
+    usv::render::Image golden;
+    std::string why;
+    if (!read_bytes(fs::path(golden_dir) / name, golden_bytes)) {
+      why = "no golden frame " + (fs::path(golden_dir) / name).string();
+    } else if (!usv::render::decode_png(golden_bytes, golden, error)) {
+      why = "golden frame " + name + ": " + error;
+    } else {
+      const auto r = usv::render::compare_images(golden, img, static_cast<int>(tolerance));
+      if (!r.same_size) {
+        why = "size " + std::to_string(img.width) + "x" + std::to_string(img.height) + " differs from the golden " +
+              std::to_string(golden.width) + "x" + std::to_string(golden.height);
+      } else if (r.differing_pixels > max_diff) {
+        why = std::to_string(r.differing_pixels) + " pixels differ by more than " + std::to_string(tolerance) +
+              " (largest " + std::to_string(r.max_channel_diff) + ")";
+        write_file(target / (name.substr(0, name.size() - 4) + "-diff.png"), usv::render::encode_png(r.diff));
+      } else {
+        std::cout << "match    " << name << " (" << r.differing_pixels << " pixels beyond tolerance)\n";
+        continue;
+      }
+    }
+    ++failures;
+    write_file(target / name, png);
+    std::cout << "MISMATCH " << name << ": " << why << "\n";
+  }
+  std::ofstream(target / "manifest.json") << manifest.dump(2) << "\n";
+  if (comparing) {
+    std::cout << (failures == 0 ? "all frames match" : std::to_string(failures) + " frame(s) differ; see " + out_dir)
+              << " (renderer: " << renderer->gl_renderer() << ")\n";
+    return failures == 0 ? 0 : 1;
+  }
+  std::cout << "wrote " << frames.size() << " frame(s) and manifest.json to " << target.string() << "\n";
+  return 0;
+}
