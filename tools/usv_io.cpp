@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <iostream>
 #include <set>
 #include <sstream>
 
@@ -215,6 +216,22 @@ std::string csv_header(std::span<const SampleField> fields) {
     h += f.name;
   }
   return h + '\n';
+}
+
+int report_usage_errors(std::string_view program, const std::vector<ParamError>& errors) {
+  for (const auto& e : errors) std::cerr << program << ": " << e.message << "\n";
+  std::cerr << program << ": nothing was written (see --help)\n";
+  return 2;
+}
+
+bool parse_whole(const std::string& text, long long lo, long long hi, long long& out) {
+  try {
+    std::size_t used = 0;
+    out = std::stoll(text, &used);
+    return used == text.size() && out >= lo && out <= hi;
+  } catch (...) {
+    return false;
+  }
 }
 
 bool read_file(const std::string& path, std::string& out, std::string& error) {

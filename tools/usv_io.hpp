@@ -70,6 +70,11 @@ CliParse parse_cli(int argc, const char* const* argv, std::span<const std::strin
                    std::span<const std::string_view> bool_flags);
 // Help text for every table parameter, generated from the table.
 std::string params_help();
+// Prints each problem as "PROGRAM: message" and that nothing was written;
+// returns 2, the exit status for bad input.
+int report_usage_errors(std::string_view program, const std::vector<ParamError>& errors);
+// A whole decimal number in [lo, hi], the whole text.
+bool parse_whole(const std::string& text, long long lo, long long hi, long long& out);
 // Reads a whole file; false with a message on failure.
 bool read_file(const std::string& path, std::string& out, std::string& error);
 

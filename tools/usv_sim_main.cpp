@@ -38,21 +38,7 @@ void print_help() {
             << io::params_help();
 }
 
-int fail_usage(const std::vector<ParamError>& errors) {
-  for (const auto& e : errors) std::cerr << "usv-sim: " << e.message << "\n";
-  std::cerr << "usv-sim: nothing was written (see --help)\n";
-  return 2;
-}
-
-bool parse_long(const std::string& s, long long lo, long long hi, long long& out) {
-  try {
-    std::size_t used = 0;
-    out = std::stoll(s, &used);
-    return used == s.size() && out >= lo && out <= hi;
-  } catch (...) {
-    return false;
-  }
-}
+int fail_usage(const std::vector<ParamError>& errors) { return io::report_usage_errors("usv-sim", errors); }
 
 struct Sweep {
   const usv::ParamSpec* spec = nullptr;
@@ -80,7 +66,7 @@ std::optional<ParamError> parse_sweep(const std::string& text, Sweep& sw) {
   sw.start = sw.spec->get(probe);
   if (auto e = usv::set_param_from_text(probe, key, text.substr(c1 + 1, c2 - c1 - 1))) return e;
   sw.stop = sw.spec->get(probe);
-  if (!parse_long(text.substr(c2 + 1), 1, 100000, sw.count)) {
+  if (!io::parse_whole(text.substr(c2 + 1), 1, 100000, sw.count)) {
     return ParamError{"sweep", "--sweep: COUNT must be a whole number from 1 to 100000"};
   }
   return std::nullopt;
@@ -166,10 +152,10 @@ int main(int argc, char** argv) {
     if (name == "csv") csv_path = value;
     if (name == "summary") summary_path = value;
     if (name == "sweep") sweep_text = value;
-    if (name == "every" && !parse_long(value, 1, 1'000'000'000, every)) {
+    if (name == "every" && !io::parse_whole(value, 1, 1'000'000'000, every)) {
       cli.errors.push_back({"every", "--every must be a whole number of at least 1"});
     }
-    if (name == "threads" && !parse_long(value, 1, 256, threads)) {
+    if (name == "threads" && !io::parse_whole(value, 1, 256, threads)) {
       cli.errors.push_back({"threads", "--threads must be a whole number from 1 to 256"});
     }
   }

@@ -41,11 +41,7 @@ void print_help() {
             << io::params_help();
 }
 
-int fail_usage(const std::vector<ParamError>& errors) {
-  for (const auto& e : errors) std::cerr << "usv-snapshot: " << e.message << "\n";
-  std::cerr << "usv-snapshot: nothing was written (see --help)\n";
-  return 2;
-}
+int fail_usage(const std::vector<ParamError>& errors) { return io::report_usage_errors("usv-snapshot", errors); }
 
 bool write_file(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -60,16 +56,6 @@ bool read_bytes(const fs::path& path, std::vector<std::uint8_t>& out) {
   return true;
 }
 
-bool parse_int(const std::string& s, long lo, long hi, long& out) {
-  try {
-    std::size_t used = 0;
-    out = std::stol(s, &used);
-    return used == s.size() && out >= lo && out <= hi;
-  } catch (...) {
-    return false;
-  }
-}
-
 std::string frame_name(double t) { return "t_" + usv::format_number(t) + ".png"; }
 
 }  // namespace
@@ -81,7 +67,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   std::vector<double> times;
-  long width = 640, height = 480, tolerance = 2, max_diff = 0;
+  long long width = 640, height = 480, tolerance = 2, max_diff = 0;
   std::string out_dir = "snapshot-out", golden_dir;
   bool update = false;
   for (const auto& [name, value] : cli.other) {
@@ -102,17 +88,17 @@ int main(int argc, char** argv) {
       }
     } else if (name == "size") {
       const auto x = value.find('x');
-      if (x == std::string::npos || !parse_int(value.substr(0, x), 16, 4096, width) ||
-          !parse_int(value.substr(x + 1), 16, 4096, height)) {
+      if (x == std::string::npos || !io::parse_whole(value.substr(0, x), 16, 4096, width) ||
+          !io::parse_whole(value.substr(x + 1), 16, 4096, height)) {
         cli.errors.push_back({"size", "--size takes WxH with 16..4096 a side, like 640x480"});
       }
     } else if (name == "out") {
       out_dir = value;
     } else if (name == "compare") {
       golden_dir = value;
-    } else if (name == "tolerance" && !parse_int(value, 0, 255, tolerance)) {
+    } else if (name == "tolerance" && !io::parse_whole(value, 0, 255, tolerance)) {
       cli.errors.push_back({"tolerance", "--tolerance takes 0..255"});
-    } else if (name == "max-diff-pixels" && !parse_int(value, 0, 1L << 30, max_diff)) {
+    } else if (name == "max-diff-pixels" && !io::parse_whole(value, 0, 1LL << 30, max_diff)) {
       cli.errors.push_back({"max-diff-pixels", "--max-diff-pixels takes a whole number >= 0"});
     } else if (name == "update") {
       update = true;
