@@ -3,3 +3,6 @@ target_link_libraries(usv-bench PRIVATE usv_sim benchmark::benchmark usv_options
 
 add_executable(usv-load usv_load.cpp)
 target_link_libraries(usv-load PRIVATE nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads usv_options)
+
+add_executable(usv-render-bench render_bench.cpp)
+target_link_libraries(usv-render-bench PRIVATE usv_render benchmark::benchmark usv_options)

@@ -2,9 +2,10 @@
 // child process on a free loopback port, then measures, in phases:
 //   1. churn:  N cycles of create session / open stream / first event / close / delete,
 //              with the server's threads and resident memory before and after;
-//   2. load:   C concurrent streaming clients, each on its own session at 30 events/s,
+//   2. frames: F connected clients asking for a 640x480 frame at the same instant, in rounds;
+//   3. load:   C concurrent streaming clients, each on its own session at 30 events/s,
 //              plus a /api/health poller and parameter-change probes, for S seconds;
-//   3. stop:   SIGTERM with all C streams open, and the time to a clean exit.
+//   4. stop:   SIGTERM with all C streams open, and the time to a clean exit.
 // Every loop is bounded in count and time; all traffic stays on 127.0.0.1.
 //
 //   build/bin/usv-load --server build/bin/usv-server --clients 200 --seconds 20 --churn 1000
@@ -93,6 +94,8 @@ struct Options {
   double seconds = 20;
   int churn = 1000;
   int probes = 100;
+  int frame_clients = 10;
+  int frame_requests = 30;  // per frame client
   bool check = false;  // test mode: exit 1 unless the run behaved (no timing asserts)
 };
 
@@ -250,7 +253,54 @@ int run(const Options& o) {
     if (failures > 0 || after.threads > before.threads) ok = false;
   }
 
-  // Phase 2: C streaming clients, each on its own session.
+  // Phase 2: frame clients asking for 640x480 frames at once, back to back.
+  if (o.frame_clients > 0) {
+    std::vector<Session> sessions;
+    for (int i = 0; i < o.frame_clients; ++i) sessions.push_back(create(control));
+    std::vector<std::vector<double>> lat(static_cast<std::size_t>(o.frame_clients));
+    // Rounds: all F clients ask at the same instant, each waits for its
+    // frame, then the next round starts together.
+    std::atomic<int> bad{0}, arrived{0};
+    std::atomic<int> round{-1};
+    std::vector<std::thread> askers;
+    for (int i = 0; i < o.frame_clients; ++i) {
+      askers.emplace_back([&, i] {
+        httplib::Client c("127.0.0.1", srv.port);
+        c.set_read_timeout(10, 0);
+        c.set_tcp_nodelay(true);
+        const std::string path = "/api/sessions/" + sessions[static_cast<std::size_t>(i)].id + "/frame.png";
+        c.Get(path + "?width=64&height=64");  // connect with one untimed request
+        for (int n = 0; n < o.frame_requests; ++n) {
+          ++arrived;
+          while (round.load() < n) std::this_thread::sleep_for(std::chrono::microseconds(50));
+          const auto t0 = Clock::now();
+          auto r = c.Get(path + "?width=640&height=480");
+          if (r && r->status == 200 && r->body.size() > 8 && r->body.compare(1, 3, "PNG") == 0) {
+            lat[static_cast<std::size_t>(i)].push_back(ms_since(t0));
+          } else {
+            ++bad;
+          }
+        }
+      });
+    }
+    for (int n = 0; n < o.frame_requests; ++n) {
+      const auto deadline = Clock::now() + std::chrono::seconds(10);
+      while (arrived.load() < (n + 1) * o.frame_clients && Clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::microseconds(50));
+      }
+      round = n;  // every client is waiting: go
+    }
+    for (auto& t : askers) t.join();
+    std::vector<double> all;
+    for (auto& l : lat) all.insert(all.end(), l.begin(), l.end());
+    std::printf("frames: %d clients asking at once, %d rounds, 640x480: p50 %.1f  p99 %.1f  max %.1f ms, %d failed (target p50 < 20)\n",
+                o.frame_clients, o.frame_requests, percentile(all, 50), percentile(all, 99), percentile(all, 100),
+                bad.load());
+    if (bad.load() > 0) ok = false;
+    for (const Session& s : sessions) control.Delete("/api/sessions/" + s.id, {{"Authorization", "Bearer " + s.token}});
+  }
+
+  // Phase 3: C streaming clients, each on its own session.
   std::vector<std::unique_ptr<Client>> clients;
   for (int i = 0; i < o.clients; ++i) {
     auto cl = std::make_unique<Client>();
@@ -345,7 +395,7 @@ int run(const Options& o) {
   if (gaps.empty() || health_ms.empty() || (o.probes > 0 && probe_lat.empty())) ok = false;
   if (!rtf.empty() && percentile(rtf, 0) < 0.9) ok = false;  // a session fell out of real time
 
-  // Phase 3: SIGTERM with every stream open.
+  // Phase 4: SIGTERM with every stream open.
   const auto t_term = Clock::now();
   kill(srv.pid, SIGTERM);
   int status = 0;
@@ -389,11 +439,14 @@ int main(int argc, char** argv) {
       else if (a == "--seconds") o.seconds = value(1, 600);
       else if (a == "--churn") o.churn = static_cast<int>(value(0, 100000));
       else if (a == "--probes") o.probes = static_cast<int>(value(0, 10000));
+      else if (a == "--frame-clients") o.frame_clients = static_cast<int>(value(0, 100));
+      else if (a == "--frame-requests") o.frame_requests = static_cast<int>(value(1, 10000));
       else if (a == "--check") o.check = true;
       else throw std::invalid_argument("unknown flag " + a);
     } catch (const std::exception& e) {
       std::cerr << "usv-load: " << e.what()
-                << "\nusage: usv-load [--server PATH] [--clients N] [--seconds S] [--churn N] [--probes N] [--check]\n";
+                << "\nusage: usv-load [--server PATH] [--clients N] [--seconds S] [--churn N] [--probes N]\n"
+                   "                [--frame-clients N] [--frame-requests N] [--check]\n";
       return 2;
     }
   }

@@ -13,7 +13,6 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 struct Color {
   float r, g, b, a;
 };
-constexpr Color kSea{0.04f, 0.16f, 0.29f, 1.f};
 constexpr Color kRing{0.62f, 0.70f, 0.78f, 1.f};
 constexpr Color kTick{0.90f, 0.93f, 0.96f, 1.f};
 constexpr Color kNorth{0.95f, 0.35f, 0.30f, 1.f};
@@ -97,9 +96,6 @@ std::vector<Vertex> scene_triangles(const Scene& sc, int width_px, int height_px
   const double w = width_px, h = height_px, S = std::min(w, h);
   const P c{w / 2, h * 0.44};
   const double R = 0.33 * S;
-
-  // Sea.
-  b.quad({0, 0}, {w, 0}, {w, h}, {0, h}, kSea);
 
   // Compass ring and ticks, north marked.
   b.arc(c, R, R + 0.012 * S, 0, 360, kRing);

@@ -114,7 +114,7 @@ class OsmesaRenderer final : public Renderer {
     glDisable(GL_DEPTH_TEST);
     glEnable(GL_BLEND);
     glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    glClearColor(0, 0, 0, 1);
+    glClearColor(kBackground[0], kBackground[1], kBackground[2], kBackground[3]);
     glClear(GL_COLOR_BUFFER_BIT);
     glUseProgram(program_);
     glUniform2f(size_uniform_, static_cast<float>(w), static_cast<float>(h));
@@ -134,8 +134,7 @@ class OsmesaRenderer final : public Renderer {
     }
     out.width = w;
     out.height = h;
-    out.rgba = buffer_;
-    for (std::size_t i = 3; i < out.rgba.size(); i += 4) out.rgba[i] = 255;  // opaque
+    out.rgba = buffer_;  // alpha stays 1: cleared to 1, blended with (1, 1 - src alpha)
     return true;
   }
 

@@ -25,8 +25,11 @@ class Renderer {
 // current on the calling thread. nullptr with a reason on failure.
 std::unique_ptr<Renderer> make_osmesa_renderer(std::string& error);
 
+// The background every backend clears to before drawing (the sea), RGBA 0..1.
+constexpr float kBackground[4] = {0.04f, 0.16f, 0.29f, 1.f};
+
 // The geometry of a scene as coloured triangles in pixel coordinates (x right,
-// y down): what every backend draws. Exposed for tests.
+// y down), drawn in order over the background: what every backend draws.
 struct Vertex {
   float x, y;
   float r, g, b, a;

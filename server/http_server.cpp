@@ -66,6 +66,18 @@ struct StreamState {
   bool first = true;
 };
 
+// Debian's compiled cpp-httplib listens with a backlog of 5: a classroom's
+// pages connecting at once would see dropped SYNs and 1 s retransmits. Linux
+// lets listen() be called again to raise the backlog of a listening socket;
+// the socket is a protected member, hence this subclass.
+class Listener : public httplib::Server {
+ public:
+  void raise_backlog() {
+    const auto sock = svr_sock_.load();
+    if (sock != INVALID_SOCKET) ::listen(sock, SOMAXCONN);
+  }
+};
+
 }  // namespace
 
 struct HttpServer::Impl {
@@ -75,7 +87,7 @@ struct HttpServer::Impl {
 
   ServerOptions options;
   SessionManager manager;
-  httplib::Server http;
+  Listener http;
   std::atomic<bool> stopping{false};
   std::atomic<std::size_t> streams{0};
   const Clock::time_point started = Clock::now();
@@ -249,8 +261,9 @@ void HttpServer::Impl::routes() {
                return send_error(res, 400, error, req.has_param("width") ? "width" : "height");
              }
              s->touch(Clock::now());
-             std::vector<std::uint8_t> png = options.frame(s->latest_sample(), s->params_in_force(), w, h, error);
-             if (png.empty()) return send_error(res, 500, "Rendering failed: " + error);
+             const FrameRequest frame{s->latest_sample(), s->params_in_force(), s->trail(0.1, 20), w, h};
+             std::vector<std::uint8_t> png = options.frame(frame, error);
+             if (png.empty()) return send_error(res, 503, "No frame: " + error);
              res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
            });
 }
@@ -328,6 +341,9 @@ HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>(std
   m.http.new_task_queue = [workers] { return new httplib::ThreadPool(workers); };
   m.http.set_payload_max_length(m.options.max_body_bytes);
   m.http.set_keep_alive_timeout(1);
+  // Without it, a response written in several pieces (a PNG frame) meets the
+  // peer's delayed ACK and waits ~40 ms.
+  m.http.set_tcp_nodelay(true);
   m.http.set_read_timeout(5, 0);
   m.http.set_write_timeout(2, 0);
   m.http.set_error_handler(httplib::Server::HandlerWithResponse(
@@ -362,7 +378,11 @@ int HttpServer::bind(std::string& error) {
   } else if (!m.http.bind_to_port(m.options.host, port)) {
     port = -1;
   }
-  if (port < 0) error = "cannot listen on " + m.options.host + ":" + std::to_string(m.options.port);
+  if (port < 0) {
+    error = "cannot listen on " + m.options.host + ":" + std::to_string(m.options.port);
+  } else {
+    m.http.raise_backlog();
+  }
   return port;
 }
 

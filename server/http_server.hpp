@@ -13,11 +13,17 @@
 
 namespace usv::server {
 
-// Renders a session's current state as PNG bytes; empty on failure with the
-// reason in `error`. Supplied by main() (the OSMesa render thread).
-using FrameFunction = std::function<std::vector<std::uint8_t>(const Sample&, const Params&,
-                                                              int width_px, int height_px,
-                                                              std::string& error)>;
+// What a frame shows of a session.
+struct FrameRequest {
+  Sample sample;
+  Params params;
+  std::vector<double> trail_psi;  // past headings, oldest first
+  int width_px;
+  int height_px;
+};
+// Renders a frame as PNG bytes; empty on failure with the reason in `error`.
+// Supplied by main() (the OSMesa render thread), so this library needs no GL.
+using FrameFunction = std::function<std::vector<std::uint8_t>(const FrameRequest&, std::string& error)>;
 
 struct ServerOptions {
   std::string host = "127.0.0.1";

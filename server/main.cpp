@@ -8,6 +8,8 @@
 #include <thread>
 
 #include "server/http_server.hpp"
+#include "server/render_service.hpp"
+#include "tools/scene_adapter.hpp"
 
 namespace {
 
@@ -64,6 +66,18 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   signal(SIGPIPE, SIG_IGN);
+
+  // Frames are drawn on one render thread that owns the OSMesa context
+  // (llvmpipe brings its own rasterizer threads). Two contexts on two threads
+  // measured slower on 2 cores (docs/BENCHMARKS.md).
+  usv::server::RenderService renderer(1);
+  if (std::string why; renderer.ok(why)) {
+    options.frame = [&renderer](const usv::server::FrameRequest& f, std::string& error) {
+      return renderer.frame_png(usv::make_scene(f.sample, f.params, f.trail_psi), f.width_px, f.height_px, error);
+    };
+  } else {
+    std::cerr << "usv-server: frames are off: " << why << "\n";
+  }
 
   usv::server::HttpServer server(options);
   std::string error;

@@ -272,6 +272,18 @@ Params Session::params_in_force() const {
   return sim_->params();
 }
 
+std::vector<double> Session::trail(double spacing_s, std::size_t count) const {
+  std::lock_guard lock(m_);
+  std::vector<double> out;
+  if (ring_.empty()) return out;
+  const long long step = std::max<long long>(1, std::llround(spacing_s / sim_->params().dt));
+  for (long long k = ring_.last_k(); k >= ring_.first_k() && out.size() < count; k -= step) {
+    out.push_back(ring_.at(k)[1]);  // column 1 is psi (kStreamFields)
+  }
+  std::reverse(out.begin(), out.end());
+  return out;
+}
+
 void Session::touch(Clock::time_point now) {
   std::lock_guard lock(m_);
   last_used_ = now;

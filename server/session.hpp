@@ -98,6 +98,8 @@ class Session {
   // The current state, for the frame renderer.
   Sample latest_sample() const;
   Params params_in_force() const;
+  // Headings every `spacing_s` of sim time back from now, oldest first, at most `count`.
+  std::vector<double> trail(double spacing_s, std::size_t count) const;
 
   void touch(Clock::time_point now);  // a client used the session
   Clock::time_point last_used() const;

@@ -42,3 +42,7 @@ add_test(NAME snapshot.missing_golden_fails
 set_tests_properties(snapshot.missing_golden_fails PROPERTIES WILL_FAIL TRUE)
 set_tests_properties(snapshot.paper1_golden snapshot.missing_golden_fails PROPERTIES
                      LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
+
+add_executable(render_service_tests server/render_service_test.cpp)
+target_link_libraries(render_service_tests PRIVATE usv_render_service GTest::gtest_main usv_options)
+gtest_discover_tests(render_service_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)

@@ -429,6 +429,59 @@ TEST(LimitsTest, IdleSessionsAreReclaimed) {
   EXPECT_EQ(status, 200);  // a session with an open stream stays
 }
 
+TEST(FrameTest, FrameShowsTheSessionsCurrentStateAtTheAskedSize) {
+  ServerOptions o;
+  std::atomic<int> calls{0};
+  FrameRequest seen{};
+  std::mutex m;
+  o.frame = [&](const FrameRequest& f, std::string&) {
+    std::lock_guard lock(m);
+    seen = f;
+    ++calls;
+    return std::vector<std::uint8_t>{0x89, 'P', 'N', 'G'};
+  };
+  TestServer s(o);
+  const Created a = create_session(s, R"({"chi": 0.01})");
+  std::this_thread::sleep_for(300ms);
+  auto r = s.client().Get("/api/sessions/" + a.id + "/frame.png?width=320&height=200");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
+  EXPECT_EQ(r->get_header_value("Content-Type"), "image/png");
+  EXPECT_EQ(r->body.substr(1, 3), "PNG");
+  std::lock_guard lock(m);
+  EXPECT_EQ(seen.width_px, 320);
+  EXPECT_EQ(seen.height_px, 200);
+  EXPECT_EQ(seen.params.chi, 0.01);
+  EXPECT_GT(seen.sample.t, 0.2);
+  EXPECT_FALSE(seen.trail_psi.empty());
+  EXPECT_LE(seen.trail_psi.size(), 20u);
+}
+
+TEST(FrameTest, BadSizesAndUnknownSessionsAreRefused) {
+  ServerOptions o;
+  o.frame = [](const FrameRequest&, std::string&) { return std::vector<std::uint8_t>{1}; };
+  TestServer s(o);
+  const Created a = create_session(s);
+  for (const char* q : {"?width=8", "?height=99999", "?width=abc"}) {
+    int status = 0;
+    const json e = get_json(s, "/api/sessions/" + a.id + "/frame.png" + q, &status);
+    EXPECT_EQ(status, 400) << q;
+    EXPECT_TRUE(e.contains("key")) << q;
+  }
+  int status = 0;
+  get_json(s, "/api/sessions/00ff/frame.png", &status);
+  EXPECT_EQ(status, 404);
+}
+
+TEST(FrameTest, WithoutARendererTheAnswerIs503) {
+  TestServer s;
+  const Created a = create_session(s);
+  int status = 0;
+  const json e = get_json(s, "/api/sessions/" + a.id + "/frame.png", &status);
+  EXPECT_EQ(status, 503);
+  EXPECT_TRUE(e.contains("error"));
+}
+
 TEST(ShutdownTest, StopWithStreamsOpenIsPrompt) {
   auto s = std::make_unique<TestServer>();
   std::vector<std::unique_ptr<SseReader>> readers;
