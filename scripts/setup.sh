@@ -31,11 +31,17 @@ ensure_node() {
   fi
 }
 
+# Debian's Chromium for the browser tests (playwright-core drives it; no
+# browser is ever downloaded).
+ensure_chromium() {
+  [ -x /usr/bin/chromium ] || install_missing chromium
+}
+
 # Installs the dashboard's npm packages from the lock file (no browser download).
 npm_install() {
   ensure_node
   if [ ! -d "$repo/web/node_modules" ] || [ "$repo/web/package-lock.json" -nt "$repo/web/node_modules" ]; then
-    (cd "$repo/web" && npm ci --no-audit --no-fund --loglevel=error)
+    (cd "$repo/web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
     touch "$repo/web/node_modules"
   fi
 }

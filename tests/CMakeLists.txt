@@ -46,3 +46,14 @@ set_tests_properties(snapshot.paper1_golden snapshot.missing_golden_fails PROPER
 add_executable(render_service_tests server/render_service_test.cpp)
 target_link_libraries(render_service_tests PRIVATE usv_render_service GTest::gtest_main usv_options)
 gtest_discover_tests(render_service_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
+
+# The dashboard in real headless Chromium (playwright-core from web/node_modules,
+# Debian's /usr/bin/chromium). ./scripts/test installs both first.
+find_program(NODE_EXECUTABLE node)
+if(NODE_EXECUTABLE AND EXISTS /usr/bin/chromium AND EXISTS ${PROJECT_SOURCE_DIR}/web/node_modules/playwright-core)
+  add_test(NAME web.dashboard COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/)
+  set_tests_properties(web.dashboard PROPERTIES LABELS web TIMEOUT 300
+    ENVIRONMENT "USV_SERVER=$<TARGET_FILE:usv-server>;USV_WEB=${PROJECT_SOURCE_DIR}/web;USV_ARTIFACTS=${PROJECT_SOURCE_DIR}/test-artifacts")
+else()
+  message(WARNING "web.dashboard test skipped: needs node, /usr/bin/chromium and web/node_modules (run ./scripts/test)")
+endif()

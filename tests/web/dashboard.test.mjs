@@ -1,0 +1,234 @@
+// The dashboard in real headless Chromium (Debian's), driven by playwright-core,
+// against a usv-server started here on a free loopback port.
+//   USV_SERVER=build/bin/usv-server USV_WEB=web node --test tests/web/
+import { after, afterEach, before, describe, it } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import { mkdirSync, writeFileSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import path from 'node:path';
+
+const root = path.resolve(path.dirname(new URL(import.meta.url).pathname), '../..');
+const web = path.resolve(process.env.USV_WEB || path.join(root, 'web'));
+const serverBin = path.resolve(process.env.USV_SERVER || path.join(root, 'build/bin/usv-server'));
+const artifacts = process.env.USV_ARTIFACTS || path.join(root, 'test-artifacts');
+const { chromium } = createRequire(path.join(web, 'package.json'))('playwright-core');
+
+let server, port, base, browser;
+
+function startServer(fixedPort = 0) {
+  return new Promise((resolve, reject) => {
+    const child = spawn(serverBin, ['--host', '127.0.0.1', '--port', String(fixedPort), '--web', web], { stdio: ['ignore', 'pipe', 'inherit'] });
+    let out = '';
+    child.stdout.on('data', (d) => {
+      out += d;
+      const m = out.match(/serving http:\/\/127\.0\.0\.1:(\d+)\//);
+      if (m) resolve({ child, port: Number(m[1]) });
+    });
+    child.on('exit', (code) => reject(new Error(`server exited with ${code}`)));
+    setTimeout(() => reject(new Error('server did not start')), 10000);
+  });
+}
+
+function stopServer(child) {
+  return new Promise((resolve) => {
+    if (child.exitCode !== null) return resolve();
+    child.once('exit', resolve);
+    child.kill('SIGTERM');  // our own child, by its handle
+  });
+}
+
+const openPages = new Set();
+async function openPage(url, viewport = { width: 1280, height: 720 }) {
+  const page = await browser.newPage({ viewport });
+  openPages.add(page);
+  page.on('close', () => openPages.delete(page));
+  const errors = [];
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(url);
+  await page.waitForFunction(() => window.__usv && window.__usv.id && window.__usv.params);
+  return { page, errors };
+}
+
+const simTime = async (page) => Number(await page.textContent('#sim-time'));
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const getSession = async (id) => (await fetch(`${base}/api/sessions/${id}`)).json();
+
+before(async () => {
+  ({ child: server, port } = await startServer());
+  base = `http://127.0.0.1:${port}`;
+  browser = await chromium.launch({
+    executablePath: '/usr/bin/chromium',
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-dev-shm-usage', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync', '--disable-quic', '--no-first-run'],
+  });
+  mkdirSync(artifacts, { recursive: true });
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) await stopServer(server);
+});
+
+describe('dashboard', () => {
+  afterEach(async () => {
+    for (const p of [...openPages]) await p.close();  // a failed test leaves none running
+  });
+
+  it('loads without console errors, plots receive data and sim-time advances', async () => {
+    const { page, errors } = await openPage(`${base}/`);
+    const t1 = await simTime(page);
+    await sleep(1500);
+    const t2 = await simTime(page);
+    assert.ok(t2 > t1 + 0.8, `sim-time ${t1} -> ${t2}`);
+    const points = await page.evaluate(() => window.__usv.plots.charts.map((c) => c.chart.data[0].length));
+    assert.equal(points.length, 5);
+    for (const n of points) assert.ok(n > 100, `a plot has ${n} points`);
+    assert.ok(Number(await page.textContent('#executions-q-tau')) > 0);
+    await page.screenshot({ path: path.join(artifacts, 'dashboard.png'), fullPage: true });
+    assert.deepEqual(errors, []);
+    await page.close();
+  });
+
+  it('changing param-chi reaches the server and changes what the stream carries', async () => {
+    const { page } = await openPage(`${base}/`);
+    const id = await page.evaluate(() => window.__usv.id);
+    await page.fill('#param-chi', '0.05');
+    await page.press('#param-chi', 'Enter');
+    await page.waitForFunction(() => window.__usv.params.chi === 0.05);
+    assert.equal((await getSession(id)).params.chi, 0.05);
+    await sleep(800);
+    // The newest streamed Q(psi) values lie on the new 0.05 grid.
+    const levels = await page.evaluate(() => {
+      const v = window.__usv.buffer.window(0.3);
+      return Array.from(v.q_psi.slice(-20)).map((q) => q / 0.05);
+    });
+    assert.ok(levels.length > 5);
+    for (const l of levels) assert.ok(Math.abs(l - Math.round(l)) < 1e-9, `Q(psi)/0.05 = ${l}`);
+    assert.match(page.url(), /chi=0.05/);  // the link reproduces the setup
+    await page.close();
+  });
+
+  it('an out-of-range value shows the server error and changes nothing', async () => {
+    const { page } = await openPage(`${base}/`);
+    const id = await page.evaluate(() => window.__usv.id);
+    const before = (await getSession(id)).params_version;
+    await page.fill('#param-chi', '5');
+    await page.press('#param-chi', 'Enter');
+    await page.waitForFunction(() => document.getElementById('error-chi').textContent.length > 0);
+    assert.match(await page.textContent('#error-chi'), /chi/);
+    assert.equal(await page.inputValue('#param-chi'), '0.002');  // back to the value in force
+    const s = await getSession(id);
+    assert.equal(s.params.chi, 0.002);
+    assert.equal(s.params_version, before);
+    await page.close();
+  });
+
+  it('pause stops sim-time and reset returns it to 0', async () => {
+    const { page } = await openPage(`${base}/`);
+    await sleep(1200);
+    await page.click('#btn-pause');
+    await page.waitForFunction(() => document.getElementById('status').textContent === 'paused');
+    const t1 = await simTime(page);
+    await sleep(700);
+    assert.equal(await simTime(page), t1);
+    assert.equal(await page.textContent('#btn-pause'), 'Resume');
+    await page.click('#btn-step');
+    await page.waitForFunction((t) => Number(document.getElementById('sim-time').textContent) > t, t1);
+    await page.click('#btn-pause');  // resume
+    await sleep(500);
+    const t2 = await simTime(page);
+    assert.ok(t2 > t1);
+    await page.click('#btn-reset');
+    await page.waitForFunction(() => Number(document.getElementById('sim-time').textContent) < 0.5);
+    await page.close();
+  });
+
+  it('follow mode shows another session read-only and cannot change it', async () => {
+    const { page: owner } = await openPage(`${base}/`);
+    const id = await owner.evaluate(() => window.__usv.id);
+    const { page, errors } = await openPage(`${base}/?session=${id}`);
+    assert.ok(await page.isVisible('#follow-banner'));
+    assert.match(await page.textContent('#follow-banner'), /read-only/);
+    for (const sel of ['#param-chi', '#slider-chi', '#btn-pause', '#btn-reset', '#scenario']) {
+      assert.ok(await page.isDisabled(sel), `${sel} is disabled`);
+    }
+    const t1 = await simTime(page);
+    await sleep(800);
+    assert.ok((await simTime(page)) > t1);  // it watches the live run
+    assert.deepEqual(errors, []);
+    // (Chromium logs the refused request below as a console error: checked before it.)
+    const status = await page.evaluate(async (sid) => (await fetch(`/api/sessions/${sid}/params`, {
+      method: 'PATCH', headers: { 'Content-Type': 'application/json' }, body: '{"chi": 0.1}' })).status, id);
+    assert.equal(status, 401);
+    assert.equal((await getSession(id)).params.chi, 0.002);
+    // The owner's change shows up in the follower.
+    await owner.fill('#param-c1', '2.5');
+    await owner.press('#param-c1', 'Enter');
+    await page.waitForFunction(() => window.__usv.params && window.__usv.params.c1 === 2.5, null, { timeout: 5000 });
+    await page.close();
+    await owner.close();
+  });
+
+  it('every control has a label, and the page fits a phone', async () => {
+    const { page } = await openPage(`${base}/`, { width: 390, height: 844 });
+    const unlabeled = await page.evaluate(() => [...document.querySelectorAll('input, select, button')]
+      .filter((el) => !(el.labels && el.labels.length) && !el.getAttribute('aria-label') && !el.textContent.trim())
+      .map((el) => el.id || el.outerHTML.slice(0, 60)));
+    assert.deepEqual(unlabeled, []);
+    const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+    assert.ok(overflow <= 1, `page is ${overflow}px wider than the phone`);
+    // The keyboard reaches the controls.
+    await page.focus('#param-chi');
+    await page.keyboard.press('Tab');
+    const next = await page.evaluate(() => document.activeElement.id);
+    assert.equal(next, 'slider-c1');
+    await page.screenshot({ path: path.join(artifacts, 'dashboard-phone.png'), fullPage: true });
+    await page.close();
+  });
+
+  it('measures main-thread busy time with all plots at the 60 s window', async () => {
+    const { page } = await openPage(`${base}/`);
+    await page.selectOption('#time-scale', '10');   // fill the 60 s window quickly (the stream keeps ~250 samples per sim second)
+    await page.selectOption('#window', '60');
+    await page.waitForFunction(() => window.__usv.buffer.length && window.__usv.buffer.lastT() > 62, null, { timeout: 20000 });
+    await page.selectOption('#time-scale', '1');
+    await sleep(500);
+    const cdp = await page.context().newCDPSession(page);
+    await cdp.send('Performance.enable');
+    const metric = async () => Object.fromEntries((await cdp.send('Performance.getMetrics')).metrics.map((m) => [m.name, m.value]));
+    const frames0 = await page.evaluate(() => window.__usv.stats.frames);
+    const m0 = await metric();
+    await sleep(5000);
+    const m1 = await metric();
+    const frames1 = await page.evaluate(() => window.__usv.stats.frames);
+    const wall = m1.Timestamp - m0.Timestamp;
+    const busy = (m1.TaskDuration - m0.TaskDuration) / wall;
+    const points = await page.evaluate(() => window.__usv.plots.charts[0].chart.data[0].length);
+    const result = { window_s: 60, points_per_series: points, main_thread_busy: busy, redraws_per_s: (frames1 - frames0) / wall, wall_s: wall };
+    writeFileSync(path.join(artifacts, 'dashboard-perf.json'), JSON.stringify(result, null, 2) + '\n');
+    console.log('dashboard perf:', JSON.stringify(result));
+    const buffered = await page.evaluate(() => window.__usv.buffer.window(60).t.length);
+    result.samples_in_window = buffered;
+    assert.ok(buffered > 10000, `60 s of samples behind the plots (${buffered})`);
+    assert.ok(points > 500, `the plots draw the window (${points} points after min/max reduction)`);
+    assert.ok(busy > 0 && busy < 1);  // measured; the figure itself goes to docs/BENCHMARKS.md
+    await page.close();
+  });
+
+  it('reconnects by itself after a server restart and says so meanwhile', async () => {
+    const { page } = await openPage(`${base}/`);
+    const oldId = await page.evaluate(() => window.__usv.id);
+    await stopServer(server);
+    await page.waitForFunction(() => !document.getElementById('banner').hidden &&
+      /reconnecting/.test(document.getElementById('banner').textContent), null, { timeout: 5000 });
+    ({ child: server } = await startServer(port));
+    await page.waitForFunction((old) => window.__usv.id && window.__usv.id !== old, oldId, { timeout: 10000 });
+    await page.waitForFunction(() => document.getElementById('banner').hidden, null, { timeout: 5000 });
+    const t1 = await simTime(page);
+    await sleep(800);
+    assert.ok((await simTime(page)) > t1);
+    await page.close();
+  });
+});

@@ -1,0 +1,433 @@
+// USV Heading Lab dashboard: one session per page (or a followed one,
+// read-only), a Server-Sent Events stream, controls built from /api/schema.
+import { drawShip } from './ship.js';
+import { Plots, SampleBuffer } from './plots.js';
+
+const $ = (id) => document.getElementById(id);
+const MAIN_KEYS = ['chi', 'c1', 'c2', 'varsigma', 'epsilon'];
+const DISTURBANCE_KEYS = ['omega_bias', 'omega_amp', 'omega_period'];
+const PRESETS = {
+  'paper-1': { scenario: 'paper-1' },
+  'paper-2': { scenario: 'paper-2' },
+  coarse: { chi: 0.05 },
+  unquantized: { chi: 0 },
+};
+const KEEP_SECONDS = 60;
+const DEFAULT_RUDDER_LIMIT = 35;  // the physical range drawn when the run sets none
+
+const state = {
+  schema: null,      // rows of /api/schema by key
+  order: [],
+  id: null,
+  token: null,
+  follow: false,
+  params: null,      // in force
+  paramsVersion: 0,
+  status: 'connecting',
+  metrics: null,
+  latest: null,      // newest sample (columns of one row)
+  buffer: new SampleBuffer(),
+  dirty: false,
+  frozen: false,
+  windowSeconds: 30,
+  timeScale: 1,
+  es: null,
+  history: [],       // [wall ms, sim t, messages...] for per-second rates
+  stats: { busyMs: 0, frames: 0, events: 0, since: performance.now() },
+};
+window.__usv = state;  // for the browser tests and the curious
+
+// ---- HTTP ----
+async function api(method, path, body) {
+  const headers = { 'Content-Type': 'application/json' };
+  if (state.token && method !== 'GET') headers.Authorization = `Bearer ${state.token}`;
+  const res = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+  const text = await res.text();
+  let json = null;
+  try { json = text ? JSON.parse(text) : null; } catch { json = null; }
+  return { ok: res.ok, status: res.status, json };
+}
+
+function banner(text) {
+  const b = $('banner');
+  b.hidden = !text;
+  b.textContent = text || '';
+}
+
+// ---- parameters, controls and the URL ----
+const isLog = (row) => row.min >= 0 && row.max / Math.max(row.min, row.step) >= 1000;
+const LOG_STEPS = 1000;
+function toSlider(row, v) {
+  if (!isLog(row)) return v;
+  const lo = Math.max(row.min, row.step);
+  if (v <= 0 || v < lo) return 0;
+  return Math.round(LOG_STEPS * Math.log(v / lo) / Math.log(row.max / lo));
+}
+function fromSlider(row, pos) {
+  if (!isLog(row)) return Number(pos);
+  const lo = Math.max(row.min, row.step);
+  if (Number(pos) === 0) return row.min;
+  const v = lo * Math.pow(row.max / lo, Number(pos) / LOG_STEPS);
+  return Number(v.toPrecision(3));
+}
+
+function buildControls() {
+  for (const row of state.order) {
+    if (row.key === 'scenario') {
+      for (const c of row.choices) $('scenario').append(new Option(c, c));
+      $('scenario').title = row.description;
+      $('scenario').addEventListener('change', () => patch({ scenario: $('scenario').value }, 'scenario'));
+      continue;
+    }
+    const group = MAIN_KEYS.includes(row.key) ? 'group-main' : DISTURBANCE_KEYS.includes(row.key) ? 'group-disturbance' : 'group-advanced';
+    const div = document.createElement('div');
+    div.className = 'param';
+    div.dataset.key = row.key;
+    const unit = row.unit ? ` <small>[${row.unit}]</small>` : '';
+    if (row.type === 'choice') {
+      div.innerHTML = `<label for="param-${row.key}">${row.key}${unit}</label><select id="param-${row.key}"></select><span></span>`;
+      const sel = div.querySelector('select');
+      for (const c of row.choices) sel.append(new Option(c, c));
+      sel.addEventListener('change', () => patch({ [row.key]: sel.value }, row.key));
+    } else {
+      div.innerHTML = `<label for="param-${row.key}">${row.key}${unit}</label>` +
+        `<input type="range" id="slider-${row.key}" aria-label="${row.key} slider">` +
+        `<input type="number" id="param-${row.key}" min="${row.min}" max="${row.max}" step="any">`;
+      const slider = div.querySelector('input[type=range]'), num = div.querySelector('input[type=number]');
+      if (isLog(row)) { slider.min = 0; slider.max = LOG_STEPS; slider.step = 1; } else { slider.min = row.min; slider.max = row.max; slider.step = row.step; }
+      let timer = null;
+      slider.addEventListener('input', () => {
+        num.value = fromSlider(row, slider.value);
+        clearTimeout(timer);
+        timer = setTimeout(() => patch({ [row.key]: Number(num.value) }, row.key), 120);
+      });
+      num.addEventListener('change', () => {
+        clearTimeout(timer);
+        // An empty or unparsable field is sent as is: the server says what is wrong.
+        const v = num.value.trim() === '' ? num.value : Number(num.value);
+        patch({ [row.key]: v }, row.key);
+      });
+    }
+    div.insertAdjacentHTML('beforeend', `<div class="help" id="help-${row.key}">${row.description}${row.apply === 'on-reset' ? ' (takes effect on reset)' : ''}</div>` +
+      `<div class="error" id="error-${row.key}" role="alert"></div>`);
+    $(group).append(div);
+  }
+}
+
+// Shows the values in force; a focused field is left alone (its owner is
+// typing) unless it is `force`, the key whose change was just refused.
+function showParams(force = null) {
+  const p = state.params;
+  if (!p) return;
+  for (const row of state.order) {
+    const v = p[row.key];
+    if (row.key === 'scenario') { $('scenario').value = v; continue; }
+    const el = $(`param-${row.key}`);
+    if (!el || (document.activeElement === el && row.key !== force)) continue;
+    el.value = v;
+    const slider = $(`slider-${row.key}`);
+    if (slider && document.activeElement !== slider) slider.value = toSlider(row, v);
+  }
+  renderEquations();
+  updateUrl();
+}
+
+function showPending(pending) {
+  const keys = Object.keys(pending || {});
+  $('pending').hidden = keys.length === 0;
+  $('pending').textContent = keys.length ? `Waiting for reset: ${keys.map((k) => `${k} = ${pending[k]}`).join(', ')}` : '';
+}
+
+function clearErrors() {
+  document.querySelectorAll('.param .error').forEach((e) => { e.textContent = ''; });
+}
+
+async function patch(change, key) {
+  if (state.follow) return;
+  clearErrors();
+  const r = await api('PATCH', `/api/sessions/${state.id}/params`, change);
+  if (r.ok) {
+    state.params = r.json.params;
+    state.paramsVersion = r.json.params_version;
+    showPending(r.json.pending_on_reset);
+    showParams();
+    return true;
+  }
+  const errors = (r.json && r.json.errors) || [{ key, error: (r.json && r.json.error) || `HTTP ${r.status}` }];
+  for (const e of errors) {
+    const where = $(`error-${e.key}`) || $(`error-${key}`);
+    if (where) where.textContent = e.error;
+  }
+  showParams(key);  // back to the values in force
+  return false;
+}
+
+function nonDefaultParams() {
+  const out = {};
+  if (!state.params) return out;
+  for (const row of state.order) if (state.params[row.key] !== row.default) out[row.key] = state.params[row.key];
+  return out;
+}
+
+function updateUrl() {
+  if (state.follow) return;
+  const q = new URLSearchParams(nonDefaultParams());
+  const url = `${location.pathname}${q.toString() ? `?${q}` : ''}`;
+  history.replaceState(null, '', url);
+  $('follow-link').textContent = `${location.origin}${location.pathname}?session=${state.id}`;
+}
+
+function paramsFromUrl() {
+  const q = new URLSearchParams(location.search);
+  const out = {};
+  for (const [k, v] of q) {
+    const row = state.schema[k];
+    if (!row) continue;
+    out[k] = row.type === 'choice' ? v : Number(v);
+  }
+  return out;
+}
+
+// ---- the loop's equations, with the gains in force ----
+function renderEquations() {
+  if (!window.katex || !state.params) return;
+  const p = state.params;
+  const n = (v) => String(Number(v.toPrecision(4)));
+  const eqs = [
+    String.raw`\dot\psi = r,\quad \dot r = a_1 r + a_2 r^3 + \omega(t) + b\,Q(\tau),\quad a_1 = -\tfrac{1}{T},\ a_2 = -\tfrac{a}{T},\ b = \tfrac{K}{T} = ${n(p.K / p.T)} \quad (1\text{–}2)`,
+    String.raw`Q(s) = \chi \left\lfloor \tfrac{s}{\chi} + \tfrac12 \right\rfloor,\quad \chi = ${n(p.chi)} \quad (3)`,
+    String.raw`\breve\eta_1 = Q(\psi) - \psi_d,\qquad \breve{\bar x}_2 = -c_1\breve\eta_1 + \dot\psi_d,\quad c_1 = ${n(p.c1)} \quad (13,15)`,
+    String.raw`\varsigma\,\dot{\breve\alpha} + \breve\alpha = \breve{\bar x}_2,\quad \varsigma = ${n(p.varsigma)}\,\text{s},\qquad \breve\eta_2 = Q(r) - \breve\alpha \quad (16,14)`,
+    String.raw`\dot z_1 = z_2 + \tfrac{3}{\varepsilon}(Q(\psi) - z_1),\ \dot z_2 = z_3 + b\tau + \tfrac{3}{\varepsilon^2}(Q(\psi) - z_1),\ \dot z_3 = \tfrac{1}{\varepsilon^3}(Q(\psi) - z_1),\quad \varepsilon = ${n(p.epsilon)} \quad (17)`,
+    String.raw`\tau = \frac{-\hat\sigma + \dot{\breve\alpha} - c_2\breve\eta_2}{b},\quad \hat\sigma = z_3,\quad c_2 = ${n(p.c2)} \quad (18)`,
+  ];
+  $('equations').innerHTML = '';
+  for (const e of eqs) {
+    const div = document.createElement('div');
+    window.katex.render(e, div, { displayMode: true, throwOnError: false });
+    $('equations').append(div);
+  }
+}
+
+// ---- the stream ----
+function onEvent(msg) {
+  const t0 = performance.now();
+  const ev = JSON.parse(msg.data);
+  state.stats.events++;
+  const s = ev.samples;
+  if (s && s.t.length) {
+    const n = s.t.length;
+    if (s.t[n - 1] < state.buffer.lastT()) state.buffer.clear();  // the run was reset: time went back
+    // A new stream starts with history we may hold already: keep only what is newer.
+    let first = 0;
+    while (first < n && s.t[first] <= state.buffer.lastT()) first++;
+    if (first < n) {
+      const fresh = first === 0 ? s : Object.fromEntries(Object.keys(s).map((c) => [c, s[c].slice(first)]));
+      state.buffer.append(fresh, KEEP_SECONDS);
+      state.latest = Object.fromEntries(Object.keys(s).map((c) => [c, s[c][n - 1]]));
+      state.dirty = true;
+    }
+  }
+  state.metrics = ev.metrics;
+  state.status = ev.status;
+  $('status').textContent = ev.status === 'diverged' ? `diverged: ${ev.reason}` : ev.status;
+  if (ev.status === 'diverged') banner(`The run diverged: ${ev.reason} Reset to start again.`);
+  else if ($('banner').textContent.startsWith('The run diverged')) banner('');
+  $('btn-pause').textContent = ev.status === 'paused' ? 'Resume' : 'Pause';
+  if (ev.params_version !== state.paramsVersion) refreshSession();
+  updateCounters(ev);
+  state.stats.busyMs += performance.now() - t0;
+}
+
+function updateCounters(ev) {
+  const m = ev.metrics;
+  $('sim-time').textContent = ev.t.toFixed(3);
+  $('executions-tau').textContent = m.executions_tau;
+  $('executions-q-tau').textContent = m.executions_q_tau;
+  $('messages-q-psi').textContent = m.messages_q_psi;
+  $('messages-q-r').textContent = m.messages_q_r;
+  $('messages-q-tau').textContent = m.messages_q_tau;
+  $('rms-error').textContent = m.error_samples ? m.rms_heading_error.toPrecision(3) : '–';
+  const now = performance.now();
+  state.history.push([now, ev.t, m.messages_q_psi, m.messages_q_r, m.messages_q_tau]);
+  while (state.history.length > 2 && now - state.history[0][0] > 1000) state.history.shift();
+  const [w0, t0, a0, b0, c0] = state.history[0];
+  const dw = (now - w0) / 1000;
+  if (dw > 0.3 && ev.t >= t0) {
+    $('rtf').textContent = ((ev.t - t0) / dw).toFixed(2);
+    $('rate-q-psi').textContent = Math.round((m.messages_q_psi - a0) / dw);
+    $('rate-q-r').textContent = Math.round((m.messages_q_r - b0) / dw);
+    $('rate-q-tau').textContent = Math.round((m.messages_q_tau - c0) / dw);
+  }
+}
+
+async function refreshSession() {
+  const r = await api('GET', `/api/sessions/${state.id}`);
+  if (!r.ok) return;
+  state.params = r.json.params;
+  state.paramsVersion = r.json.params_version;
+  showPending(r.json.pending_on_reset);
+  showParams();
+}
+
+let reconnectTimer = null;
+function openStream() {
+  if (state.es) state.es.close();
+  // About 250 samples per simulated second whatever the speed (up to the
+  // server's 2000 a second), so the plots keep their density in sim time.
+  const perSecond = Math.min(2000, Math.round(250 * Math.max(1, state.timeScale)));
+  const es = new EventSource(`/api/sessions/${state.id}/stream?samples_per_s=${perSecond}`);
+  state.es = es;
+  es.onmessage = onEvent;
+  es.onopen = () => banner('');
+  es.addEventListener('gone', () => { es.close(); reconnect(); });
+  es.onerror = () => {
+    banner('Connection to the server lost: reconnecting…');
+    // The browser retries by itself unless the server answered an error.
+    if (es.readyState === EventSource.CLOSED) reconnect();
+  };
+}
+
+function reconnect() {
+  clearTimeout(reconnectTimer);
+  banner('Connection to the server lost: reconnecting…');
+  reconnectTimer = setTimeout(async () => {
+    try {
+      const r = await api('GET', `/api/sessions/${state.id}`);
+      if (r.ok) { openStream(); return; }
+      if (r.status === 404 && !state.follow) {
+        // The server restarted or reclaimed the session: start again with the same setup.
+        await createSession(nonDefaultParams());
+        openStream();
+        return;
+      }
+      if (r.status === 404) { banner('The followed session has ended.'); return; }
+    } catch { /* server still down */ }
+    reconnect();
+  }, 1000);
+}
+
+async function createSession(params) {
+  const r = await api('POST', '/api/sessions', { ...params, label: 'dashboard' });
+  if (!r.ok) {
+    // Parameters from a link that the server refuses: say so, and start from the defaults.
+    if (r.status === 400 && Object.keys(params).length) {
+      banner(`The link's parameters were refused (${r.json.error}); using the defaults.`);
+      return createSession({});
+    }
+    throw new Error((r.json && r.json.error) || `HTTP ${r.status}`);
+  }
+  state.id = r.json.id;
+  state.token = r.json.token;
+  state.params = r.json.params;
+  state.paramsVersion = r.json.params_version;
+  state.buffer.clear();
+  showParams();
+}
+
+// ---- drawing, once per animation frame ----
+function frame() {
+  requestAnimationFrame(frame);  // first: one bad frame must not end the loop
+  const t0 = performance.now();
+  if (state.dirty && state.latest && state.params) {
+    state.dirty = false;
+    const view = state.buffer.window(state.windowSeconds);
+    if (!state.frozen) state.plots.update(view);
+    const limit = state.params.rudder_limit > 0 ? state.params.rudder_limit : DEFAULT_RUDDER_LIMIT;
+    const l = state.latest;
+    const trail = [];
+    for (let i = view.t.length - 1, next = l.t; i >= 0 && trail.length < 20; i--) {
+      if (view.t[i] <= next) { trail.unshift(view.psi[i]); next = view.t[i] - 0.1; }
+    }
+    drawShip($('ship'), { psi: l.psi, psi_d: l.psi_d, rudder: l.u, rudder_limit: limit,
+      saturated: Math.abs(l.q_tau) > limit, trail });
+    state.stats.frames++;
+  }
+  state.stats.busyMs += performance.now() - t0;
+}
+
+// ---- buttons ----
+function download(name, type, text) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(new Blob([text], { type }));
+  a.download = name;
+  a.click();
+  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+}
+
+async function control(body) {
+  const r = await api('POST', `/api/sessions/${state.id}/control`, body);
+  if (r.ok) {
+    state.status = r.json.status;
+    $('status').textContent = r.json.status;
+    $('btn-pause').textContent = r.json.status === 'paused' ? 'Resume' : 'Pause';
+    $('sim-time').textContent = r.json.t.toFixed(3);
+    if (r.json.params_version !== state.paramsVersion) await refreshSession();
+    showPending(r.json.pending_on_reset);
+  } else {
+    banner((r.json && r.json.error) || `HTTP ${r.status}`);
+  }
+  return r;
+}
+
+function wireButtons() {
+  $('btn-pause').addEventListener('click', () => control({ action: state.status === 'paused' ? 'resume' : 'pause' }));
+  $('btn-step').addEventListener('click', () => control({ action: 'step' }));
+  $('btn-reset').addEventListener('click', () => { state.buffer.clear(); control({ action: 'reset' }); });
+  $('time-scale').addEventListener('change', async () => {
+    const r = await control({ time_scale: Number($('time-scale').value) });
+    if (r.ok) {
+      state.timeScale = r.json.time_scale;
+      openStream();  // a new per-second sample budget for the new speed
+    }
+  });
+  $('preset').addEventListener('change', async () => {
+    const name = $('preset').value;
+    if (!name) return;
+    const change = Object.fromEntries(state.order.map((row) => [row.key, row.default]));
+    Object.assign(change, PRESETS[name]);
+    if (await patch(change, 'chi')) { state.buffer.clear(); await control({ action: 'reset' }); }
+    $('preset').value = '';
+  });
+  $('window').addEventListener('change', () => { state.windowSeconds = Number($('window').value); state.dirty = true; });
+  $('btn-freeze').addEventListener('click', () => {
+    state.frozen = !state.frozen;
+    $('btn-freeze').setAttribute('aria-pressed', String(state.frozen));
+    $('btn-freeze').textContent = state.frozen ? 'Unfreeze plots' : 'Freeze plots';
+    state.dirty = true;
+  });
+  $('btn-export-csv').addEventListener('click', () => download(`usv-samples-${state.id}.csv`, 'text/csv', state.buffer.toCsv()));
+  $('btn-export-json').addEventListener('click', () =>
+    download(`usv-params-${state.id}.json`, 'application/json', JSON.stringify(state.params, null, 2) + '\n'));
+  $('btn-copy-link').addEventListener('click', () => navigator.clipboard && navigator.clipboard.writeText(location.href));
+}
+
+function enterFollowMode(id) {
+  state.follow = true;
+  state.id = id;
+  const b = $('follow-banner');
+  b.hidden = false;
+  b.textContent = `Following session ${id} read-only: you see its run live but cannot change it.`;
+  document.querySelectorAll('#panel-controls input, #panel-controls select, #btn-pause, #btn-step, #btn-reset')
+    .forEach((el) => { el.disabled = true; });
+}
+
+async function main() {
+  const schema = await (await fetch('/api/schema')).json();
+  state.order = schema.params;
+  state.schema = Object.fromEntries(schema.params.map((r) => [r.key, r]));
+  buildControls();
+  wireButtons();
+  state.plots = new Plots(window.uPlot);
+  const follow = new URLSearchParams(location.search).get('session');
+  if (follow) {
+    enterFollowMode(follow);
+    await refreshSession();
+  } else {
+    await createSession(paramsFromUrl());
+  }
+  openStream();
+  requestAnimationFrame(frame);
+}
+
+main().catch((e) => banner(`Could not start: ${e.message}`));

@@ -1,0 +1,122 @@
+// Sample buffer (typed-array columns, zero-copy windows) and the five uPlot charts.
+export const COLUMNS = ['t', 'psi', 'psi_d', 'q_psi', 'r', 'r_d', 'q_r', 'err', 'sigma_hat', 'f', 'tau', 'q_tau', 'tau_bar', 'u', 'alpha', 'omega'];
+
+export class SampleBuffer {
+  constructor(capacity = 40000) {
+    this.capacity = capacity;
+    this.cols = Object.fromEntries(COLUMNS.map((c) => [c, new Float64Array(capacity * 2)]));
+    this.start = 0;
+    this.end = 0;
+  }
+  clear() { this.start = this.end = 0; }
+  get length() { return this.end - this.start; }
+  lastT() { return this.length ? this.cols.t[this.end - 1] : -Infinity; }
+  // Appends the stream's columnar samples; keeps `keepSeconds` of history.
+  append(samples, keepSeconds) {
+    const n = samples.t.length;
+    if (this.end + n > this.cols.t.length) this.compact();
+    for (let i = 0; i < n; i++) {
+      const j = this.end++;
+      for (const c of COLUMNS) {
+        if (c === 'err') continue;
+        this.cols[c][j] = samples[c] ? samples[c][i] : NaN;
+      }
+      this.cols.err[j] = samples.psi[i] - samples.psi_d[i];
+    }
+    const tMin = this.lastT() - keepSeconds;
+    while (this.start < this.end && this.cols.t[this.start] < tMin) this.start++;
+    if (this.length > this.capacity) this.start = this.end - this.capacity;
+  }
+  compact() {
+    for (const c of COLUMNS) this.cols[c].copyWithin(0, this.start, this.end);
+    this.end -= this.start;
+    this.start = 0;
+  }
+  // The columns over the last `seconds`, as views (no copies).
+  window(seconds) {
+    let s = this.start;
+    const tMin = this.lastT() - seconds;
+    // Binary search for the first sample inside the window.
+    let lo = this.start, hi = this.end;
+    while (lo < hi) {
+      const mid = (lo + hi) >> 1;
+      if (this.cols.t[mid] < tMin) lo = mid + 1; else hi = mid;
+    }
+    s = lo;
+    return Object.fromEntries(COLUMNS.map((c) => [c, this.cols[c].subarray(s, this.end)]));
+  }
+  toCsv() {
+    const rows = [COLUMNS.join(',')];
+    for (let j = this.start; j < this.end; j++) rows.push(COLUMNS.map((c) => this.cols[c][j]).join(','));
+    return rows.join('\n') + '\n';
+  }
+}
+
+// Min/max per bucket of the time axis: two points a bucket for every column,
+// sharing one time array (uPlot's series share x).
+export function envelope(view, cols, buckets) {
+  const n = view.t.length;
+  if (n <= 2 * buckets) return view;
+  const out = { t: new Float64Array(2 * buckets) };
+  for (const c of cols) out[c] = new Float64Array(2 * buckets);
+  let i = 0;
+  for (let b = 0; b < buckets; b++) {
+    // Equal counts per bucket: the samples are evenly spaced in time.
+    const stop = b === buckets - 1 ? n : Math.ceil(((b + 1) * n) / buckets);
+    out.t[2 * b] = view.t[i];
+    out.t[2 * b + 1] = view.t[stop - 1];
+    for (const c of cols) {
+      const y = view[c];
+      let lo = Infinity, hi = -Infinity;
+      for (let j = i; j < stop; j++) { const v = y[j]; if (v < lo) lo = v; if (v > hi) hi = v; }
+      out[c][2 * b] = lo;
+      out[c][2 * b + 1] = hi;
+    }
+    i = stop;
+  }
+  return out;
+}
+
+const PLOTS = [
+  { id: 'plot-heading', series: [['psi', 'ψ', '#e7edf5'], ['psi_d', 'ψd', '#3ddc84'], ['q_psi', 'Q(ψ)', '#ff9a2e']] },
+  { id: 'plot-rate', series: [['r', 'r', '#e7edf5'], ['r_d', 'rd', '#3ddc84'], ['q_r', 'Q(r)', '#ff9a2e']] },
+  { id: 'plot-error', series: [['err', 'ψ − ψd', '#ff9a2e']] },
+  { id: 'plot-eso', series: [['sigma_hat', 'σ̂', '#5ad7f0'], ['f', 'f (true)', '#e7edf5']] },
+  { id: 'plot-rudder', series: [['tau', 'τ', '#9fb0c6'], ['q_tau', 'Q(τ)', '#ff9a2e'], ['tau_bar', 'τ̄', '#3ddc84', false]] },
+];
+
+export class Plots {
+  constructor(uPlot) {
+    this.charts = PLOTS.map((p) => {
+      const el = document.getElementById(p.id);
+      const opts = {
+        width: Math.max(300, el.clientWidth),
+        height: 200,
+        scales: { x: { time: false } },
+        axes: [
+          { stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, label: 't [s]' },
+          { stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, size: 60 },
+        ],
+        series: [{ label: 't', value: (u, v) => (v == null ? '–' : v.toFixed(3)) },
+          ...p.series.map(([, label, stroke, show]) => ({ label, stroke, width: 1.2, show: show !== false, points: { show: false },
+            value: (u, v) => (v == null ? '–' : v.toPrecision(5)) }))],
+        legend: { live: true },
+        cursor: { drag: { x: false, y: false } },
+      };
+      const chart = new uPlot(opts, [[], ...p.series.map(() => [])], el);
+      return { chart, cols: p.series.map((s) => s[0]), el };
+    });
+    window.addEventListener('resize', () => this.resize());
+  }
+  resize() {
+    for (const { chart, el } of this.charts) chart.setSize({ width: Math.max(300, el.clientWidth), height: 200 });
+  }
+  // Redraws every chart from `view`; more points than two a pixel column are
+  // reduced to each column's min and max, so spikes (rudder chatter) survive.
+  update(view) {
+    for (const { chart, cols, el } of this.charts) {
+      const d = envelope(view, cols, Math.max(100, Math.floor(el.clientWidth || 600)));
+      chart.setData([d.t, ...cols.map((c) => d[c])]);
+    }
+  }
+}
