@@ -98,7 +98,7 @@ export class Plots {
           { stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, size: 60 },
         ],
         series: [{ label: 't', value: (u, v) => (v == null ? '–' : v.toFixed(3)) },
-          ...p.series.map(([, label, stroke, show]) => ({ label, stroke, width: 1.2, show: show !== false, points: { show: false },
+          ...p.series.map(([, label, stroke, show]) => ({ label, stroke, width: 1, show: show !== false, points: { show: false },
             value: (u, v) => (v == null ? '–' : v.toPrecision(5)) }))],
         legend: { live: true },
         cursor: { drag: { x: false, y: false } },

@@ -384,7 +384,7 @@ TEST(StreamTest, PausedSessionSendsHeartbeats) {
 }
 
 TEST(LimitsTest, StreamsBeyondTheCapGet503AtOnce) {
-  ServerOptions o;
+  ServerOptions o = test_options();
   o.max_streams = 2;
   TestServer s(o);
   const Created a = create_session(s);
@@ -403,7 +403,7 @@ TEST(LimitsTest, StreamsBeyondTheCapGet503AtOnce) {
 }
 
 TEST(LimitsTest, SessionsBeyondTheCapGet503) {
-  ServerOptions o;
+  ServerOptions o = test_options();
   o.max_sessions = 2;
   TestServer s(o);
   create_session(s);
@@ -415,7 +415,7 @@ TEST(LimitsTest, SessionsBeyondTheCapGet503) {
 }
 
 TEST(LimitsTest, IdleSessionsAreReclaimed) {
-  ServerOptions o;
+  ServerOptions o = test_options();
   o.idle_timeout = std::chrono::seconds(1);
   TestServer s(o);
   const Created a = create_session(s);
@@ -430,7 +430,7 @@ TEST(LimitsTest, IdleSessionsAreReclaimed) {
 }
 
 TEST(FrameTest, FrameShowsTheSessionsCurrentStateAtTheAskedSize) {
-  ServerOptions o;
+  ServerOptions o = test_options();
   std::atomic<int> calls{0};
   FrameRequest seen{};
   std::mutex m;
@@ -458,7 +458,7 @@ TEST(FrameTest, FrameShowsTheSessionsCurrentStateAtTheAskedSize) {
 }
 
 TEST(FrameTest, BadSizesAndUnknownSessionsAreRefused) {
-  ServerOptions o;
+  ServerOptions o = test_options();
   o.frame = [](const FrameRequest&, std::string&) { return std::vector<std::uint8_t>{1}; };
   TestServer s(o);
   const Created a = create_session(s);

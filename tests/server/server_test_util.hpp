@@ -15,9 +15,18 @@
 
 namespace usv::server::testing {
 
+// Options for a test server: a small worker pool (each worker is a thread,
+// and thread start-up is slow under the sanitizers).
+inline ServerOptions test_options() {
+  ServerOptions o;
+  o.max_streams = 16;
+  o.extra_workers = 8;
+  return o;
+}
+
 class TestServer {
  public:
-  explicit TestServer(ServerOptions o = {}) {
+  explicit TestServer(ServerOptions o = test_options()) {
     o.host = "127.0.0.1";
     o.port = 0;
     server_ = std::make_unique<HttpServer>(std::move(o));
