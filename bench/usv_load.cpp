@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -259,9 +260,12 @@ int run(const Options& o) {
     for (int i = 0; i < o.frame_clients; ++i) sessions.push_back(create(control));
     std::vector<std::vector<double>> lat(static_cast<std::size_t>(o.frame_clients));
     // Rounds: all F clients ask at the same instant, each waits for its
-    // frame, then the next round starts together.
-    std::atomic<int> bad{0}, arrived{0};
-    std::atomic<int> round{-1};
+    // frame, then the next round starts together. They wait on a condition
+    // variable, not by polling, so the waiting costs the server no CPU.
+    std::atomic<int> bad{0};
+    std::mutex round_mutex;
+    std::condition_variable round_cv;
+    int arrived = 0, round = -1;
     std::vector<std::thread> askers;
     for (int i = 0; i < o.frame_clients; ++i) {
       askers.emplace_back([&, i] {
@@ -271,8 +275,12 @@ int run(const Options& o) {
         const std::string path = "/api/sessions/" + sessions[static_cast<std::size_t>(i)].id + "/frame.png";
         c.Get(path + "?width=64&height=64");  // connect with one untimed request
         for (int n = 0; n < o.frame_requests; ++n) {
-          ++arrived;
-          while (round.load() < n) std::this_thread::sleep_for(std::chrono::microseconds(50));
+          {
+            std::unique_lock lock(round_mutex);
+            ++arrived;
+            round_cv.notify_all();
+            round_cv.wait_for(lock, std::chrono::seconds(10), [&] { return round >= n; });
+          }
           const auto t0 = Clock::now();
           auto r = c.Get(path + "?width=640&height=480");
           if (r && r->status == 200 && r->body.size() > 8 && r->body.compare(1, 3, "PNG") == 0) {
@@ -284,11 +292,10 @@ int run(const Options& o) {
       });
     }
     for (int n = 0; n < o.frame_requests; ++n) {
-      const auto deadline = Clock::now() + std::chrono::seconds(10);
-      while (arrived.load() < (n + 1) * o.frame_clients && Clock::now() < deadline) {
-        std::this_thread::sleep_for(std::chrono::microseconds(50));
-      }
+      std::unique_lock lock(round_mutex);
+      round_cv.wait_for(lock, std::chrono::seconds(10), [&] { return arrived >= (n + 1) * o.frame_clients; });
       round = n;  // every client is waiting: go
+      round_cv.notify_all();
     }
     for (auto& t : askers) t.join();
     std::vector<double> all;
