@@ -241,7 +241,7 @@ void HttpServer::Impl::routes() {
               }
               const ControlResult r = s->control(action, time_scale, answer);
               if (r.http_status != 200) {
-                return send_error(res, r.http_status, r.error, action.empty() || time_scale ? "time_scale" : "action");
+                return send_error(res, r.http_status, r.error, r.key);
               }
               send_json(res, 200, answer);
             });

@@ -130,12 +130,12 @@ ControlResult Session::control(const std::string& action, std::optional<double> 
   const auto now = Clock::now();
   if (time_scale) {
     if (!std::isfinite(*time_scale) || *time_scale < kMinTimeScale || *time_scale > kMaxTimeScale) {
-      return {400, "time_scale must be a number from 0.1 to 50."};
+      return {400, "time_scale must be a number from 0.1 to 50.", "time_scale"};
     }
   }
   if (!action.empty() && action != "pause" && action != "resume" && action != "reset" &&
       action != "step") {
-    return {400, "action must be one of pause, resume, reset, step."};
+    return {400, "action must be one of pause, resume, reset, step.", "action"};
   }
   if (time_scale) {
     time_scale_ = *time_scale;

@@ -63,6 +63,7 @@ struct StreamEvent {
 struct ControlResult {
   int http_status = 200;
   std::string error;
+  std::string key;  // the field at fault, with an error
 };
 
 class Session {

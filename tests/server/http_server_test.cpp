@@ -231,6 +231,8 @@ TEST(HttpServerTest, ControlPausesResumesStepsResetsAndScalesTime) {
   auto [st4, reset] = post(R"({"action": "reset"})");
   EXPECT_LT(reset["t"].get<double>(), 0.05);
   EXPECT_EQ(post(R"({"action": "jump"})").first, 400);
+  EXPECT_EQ(post(R"({"action": "jump", "time_scale": 2})").second["key"], "action");
+  EXPECT_EQ(post(R"({"action": "pause", "time_scale": 100})").second["key"], "time_scale");
   EXPECT_EQ(post(R"({"time_scale": 100})").first, 400);
   EXPECT_EQ(post(R"({"time_scale": "fast"})").first, 400);
   EXPECT_EQ(post(R"({"action": "pause", "extra": 1})").first, 400);
