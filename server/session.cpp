@@ -105,11 +105,6 @@ void Session::advance(Clock::time_point now, long long max_steps) {
   }
 }
 
-json Session::params_json_locked() const {
-  json j = io::params_to_json(sim_->params());
-  return j;
-}
-
 std::vector<ParamError> Session::patch_params(const json& change, json& answer) {
   std::lock_guard lock(m_);
   Params next = requested_;
@@ -170,21 +165,26 @@ ControlResult Session::control(const std::string& action, std::optional<double> 
   return {};
 }
 
-json Session::state_json_locked() const {
-  json pending = json::object();
-  const json in_force = params_json_locked(), wanted = io::params_to_json(requested_);
-  for (const auto& [key, value] : wanted.items()) {
-    if (in_force[key] != value) pending[key] = value;
-  }
+json Session::status_json_locked() const {
   json j = {{"id", id_},
             {"label", label_},
             {"status", status_name(status_)},
-            {"params", in_force},
-            {"pending_on_reset", pending},
             {"params_version", params_version_},
             {"time_scale", time_scale_},
             {"t", sim_->sample().t}};
   if (status_ == SessionStatus::kDiverged) j["reason"] = sim_->divergence_reason();
+  return j;
+}
+
+json Session::state_json_locked() const {
+  json pending = json::object();
+  const json in_force = io::params_to_json(sim_->params()), wanted = io::params_to_json(requested_);
+  for (const auto& [key, value] : wanted.items()) {
+    if (in_force[key] != value) pending[key] = value;
+  }
+  json j = status_json_locked();
+  j["params"] = in_force;
+  j["pending_on_reset"] = pending;
   return j;
 }
 
@@ -196,7 +196,7 @@ json Session::summary() const {
             {"label", label_},
             {"created", created_s},
             {"status", status_name(status_)},
-            {"params", params_json_locked()},
+            {"params", io::params_to_json(sim_->params())},
             {"t", sim_->sample().t}};
   return j;
 }
@@ -238,16 +238,15 @@ StreamEvent Session::stream_event(long long after_k, std::size_t max_rows) const
     for (long long k : ks) col.push_back(ring_.at(k)[c]);
     samples[kStreamFields[c]] = std::move(col);
   }
-  ev.body = state_json_locked();
-  ev.body.erase("params");
-  ev.body.erase("pending_on_reset");
+  ev.body = status_json_locked();
   ev.body["samples"] = std::move(samples);
   ev.body["metrics"] = io::metrics_to_json(sim_->metrics());
   ev.body["lag_s"] = lag_s_;
   ev.body["resyncs"] = resyncs_;
   if (skipped > 0) ev.body["skipped"] = skipped;
-  ev.last_k = ks.empty() ? std::max(after_k, last) : ks.back();
-  if (ks.empty() && after_k > last) ev.last_k = last;  // the run was reset: follow it back
+  // Nothing new means the client is at the newest sample, or ahead of it after
+  // a reset: either way its cursor becomes the newest sample.
+  ev.last_k = ks.empty() ? last : ks.back();
   ev.changed = !ks.empty();
   return ev;
 }
@@ -276,9 +275,11 @@ std::vector<double> Session::trail(double spacing_s, std::size_t count) const {
   std::lock_guard lock(m_);
   std::vector<double> out;
   if (ring_.empty()) return out;
+  static constexpr std::size_t kPsiColumn = stream_column("psi");
+  static_assert(kPsiColumn < kStreamFields.size());
   const long long step = std::max<long long>(1, std::llround(spacing_s / sim_->params().dt));
   for (long long k = ring_.last_k(); k >= ring_.first_k() && out.size() < count; k -= step) {
-    out.push_back(ring_.at(k)[1]);  // column 1 is psi (kStreamFields)
+    out.push_back(ring_.at(k)[kPsiColumn]);
   }
   std::reverse(out.begin(), out.end());
   return out;

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -32,6 +33,12 @@ inline constexpr std::array<const char*, 15> kStreamFields = {
     "t", "psi", "r", "psi_d", "r_d", "q_psi", "q_r", "alpha", "tau", "q_tau", "u", "tau_bar",
     "sigma_hat", "f", "omega"};
 using StreamRow = std::array<double, kStreamFields.size()>;
+// The index of a column in a StreamRow.
+constexpr std::size_t stream_column(std::string_view name) {
+  std::size_t i = 0;
+  while (i < kStreamFields.size() && name != kStreamFields[i]) ++i;
+  return i;
+}
 StreamRow stream_row(const Sample& s);
 
 // A fixed-capacity ring of the latest rows, indexed by sample number k.
@@ -109,8 +116,8 @@ class Session {
  private:
   void reanchor(Clock::time_point now);
   void record_latest();
-  json state_json_locked() const;
-  json params_json_locked() const;
+  json status_json_locked() const;  // what every stream event starts from
+  json state_json_locked() const;   // status plus params in force and pending
 
   const std::string id_, token_, label_;
   const std::chrono::system_clock::time_point created_;

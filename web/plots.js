@@ -34,7 +34,6 @@ export class SampleBuffer {
   }
   // The columns over the last `seconds`, as views (no copies).
   window(seconds) {
-    let s = this.start;
     const tMin = this.lastT() - seconds;
     // Binary search for the first sample inside the window.
     let lo = this.start, hi = this.end;
@@ -42,8 +41,7 @@ export class SampleBuffer {
       const mid = (lo + hi) >> 1;
       if (this.cols.t[mid] < tMin) lo = mid + 1; else hi = mid;
     }
-    s = lo;
-    return Object.fromEntries(COLUMNS.map((c) => [c, this.cols[c].subarray(s, this.end)]));
+    return Object.fromEntries(COLUMNS.map((c) => [c, this.cols[c].subarray(lo, this.end)]));
   }
   toCsv() {
     const rows = [COLUMNS.join(',')];
