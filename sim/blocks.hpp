@@ -90,18 +90,21 @@ struct Gains {
 };
 
 // What the backstepping/DSC law computes at one sample from a heading and a
-// yaw rate (quantized ones, eqs. 13-18, or true ones, eqs. 4-12).
+// yaw rate (quantized ones, eqs. 13-18, or true ones, eqs. 4-12). T is double,
+// or an Eigen array whose lanes are designs evaluated side by side.
+template <class T>
 struct ControlOutput {
-  double eta1;       // (13) / (4):  eta1 = psi_m - x1d
-  double xbar2;      // (15) / (8):  xbar2 = -c1 eta1 + x1d'
-  double eta2;       // (14) / (5):  eta2 = r_m - alpha
-  double alpha_dot;  // (16) / (9):  alpha' = (xbar2 - alpha) / varsigma
-  double tau;        // (18) / (12): tau = (-sigma_hat + alpha' - c2 eta2) / b
+  T eta1;       // (13) / (4):  eta1 = psi_m - x1d
+  T xbar2;      // (15) / (8):  xbar2 = -c1 eta1 + x1d'
+  T eta2;       // (14) / (5):  eta2 = r_m - alpha
+  T alpha_dot;  // (16) / (9):  alpha' = (xbar2 - alpha) / varsigma
+  T tau;        // (18) / (12): tau = (-sigma_hat + alpha' - c2 eta2) / b
 };
 
-inline ControlOutput control_law(const Gains& g, const Reference& ref, double psi_m, double r_m,
-                                 double alpha, double sigma_hat) {
-  ControlOutput o;
+template <class T>
+inline ControlOutput<T> control_law(const Gains& g, const Reference& ref, const T& psi_m, const T& r_m,
+                             const T& alpha, const T& sigma_hat) {
+  ControlOutput<T> o;
   o.eta1 = psi_m - ref.x1d;
   o.xbar2 = -g.c1 * o.eta1 + ref.x1d_dot;
   o.eta2 = r_m - alpha;
@@ -124,20 +127,23 @@ struct EsoGains {
   static EsoGains from(double eps) { return {3.0 / eps, 3.0 / (eps * eps), 1.0 / (eps * eps * eps)}; }
 };
 
+template <class T>
 struct EsoRates {
-  double z1;
-  double z2;
-  double z3;
+  T z1;
+  T z2;
+  T z3;
 };
 
-inline EsoRates eso_rates(const EsoGains& l, double z1, double z2, double z3, double y,
-                          double b_tau) {
-  const double e = y - z1;
+template <class T>
+EsoRates<T> eso_rates(const EsoGains& l, const T& z1, const T& z2, const T& z3, const T& y,
+                      const T& b_tau) {
+  const T e = y - z1;
   return {z2 + l.l1 * e, z3 + b_tau + l.l2 * e, l.l3 * e};
 }
 
 // First-order DSC filter (eqs. 6/16, rate form 9): varsigma alpha' + alpha = xbar2.
-inline double filter_rate(double alpha, double xbar2, double inv_varsigma) {
+template <class T>
+T filter_rate(const T& alpha, const T& xbar2, double inv_varsigma) {
   return (xbar2 - alpha) * inv_varsigma;
 }
 

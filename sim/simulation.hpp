@@ -12,38 +12,18 @@
 // states as a shadow with its own filter and ESO; it never drives the plant.
 #pragma once
 
+#include <array>
 #include <string>
+
+#include <Eigen/Core>
 
 #include "sim/blocks.hpp"
 #include "sim/lyapunov.hpp"
 #include "sim/metrics.hpp"
 #include "sim/params.hpp"
+#include "sim/sample.hpp"
 
 namespace usv {
-
-// Everything known at sample k: the state at t_k before the step and the
-// controller values computed at t_k.
-struct Sample {
-  long long k = 0;
-  double t = 0;
-  double psi = 0, r = 0;          // plant state, deg and deg/s
-  double psi_d = 0, r_d = 0;      // x1d and x1d'
-  double q_psi = 0, q_r = 0;      // quantized measurements (eq. 3)
-  double eta1 = 0, xbar2 = 0;     // (13), (15)
-  double alpha = 0, alpha_dot = 0;  // filter state and rate (16)
-  double eta2 = 0;                // (14)
-  double z1 = 0, z2 = 0, sigma_hat = 0;  // ESO state (17)
-  double tau = 0;                 // control law (18)
-  double q_tau = 0;               // quantized command Q(tau)
-  double u = 0;                   // rudder applied (Q(tau) after optional limits)
-  double tau_bar = 0;             // auxiliary non-quantized command (12)
-  // Shadow: the auxiliary design (4)-(12) on the true states.
-  double xbar2_bar = 0, alpha_bar = 0, alpha_bar_dot = 0, eta2_bar = 0;
-  double z1_bar = 0, z2_bar = 0, sigma_hat_bar = 0;
-  double omega = 0;               // disturbance omega(t_k)
-  double f = 0;                   // true f = a1 r + a2 r^3 + omega
-  double f_dot = 0;               // df/dt at t_k along the trajectory
-};
 
 enum class RunStatus { kRunning, kDiverged };
 
@@ -82,8 +62,19 @@ class Simulation {
   EsoGains eso_gains_{};
   long long total_steps_ = 0;
 
-  // The integrated states live in sample_ (psi, r, alpha, z1, z2, sigma_hat
-  // and their shadow twins): it is the state at t_k.
+  // The quantized design (eqs. 13-18) and its shadow, the auxiliary design on
+  // the true states (eqs. 4-12), apply the same filter and observer equations
+  // to different inputs, so they are stepped side by side as the two lanes of
+  // a Pair: lane 0 the quantized design, lane 1 the shadow. Each lane does
+  // exactly the arithmetic of the scalar equations.
+  using Pair = Eigen::Array2d;
+  // Filter and ESO states of both designs: alpha, z1, z2, z3 = sigma_hat.
+  std::array<Pair, 4> designs_{};
+  // What the designs hold over the current sample period (eqs. 16-17, 6, 11):
+  // the filter input xbar2, the measured heading y and the command term b tau.
+  struct DesignInputs {
+    Pair xbar2, y, b_tau;
+  } held_{};
   double u_prev_ = 0;  // last applied rudder, for the rate limit
 
   Sample sample_;
