@@ -8,7 +8,8 @@
 namespace usv::render {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
 
 struct Color {
   float r, g, b, a;
@@ -55,16 +56,24 @@ class Builder {
   static P polar(P c, double theta_deg, double rho) {
     return {c.x + rho * std::sin(theta_deg * kDeg), c.y - rho * std::cos(theta_deg * kDeg)};
   }
+  // Sides of a polygon whose outline stays within 0.1 px of a circle of
+  // radius r pixels, per full turn.
+  static double sides_per_turn(double r) {
+    return kPi / std::acos(std::max(-1.0, 1.0 - 0.1 / std::max(r, 0.1)));
+  }
   // A band between radii r0 and r1 from angle a0 to a1 (degrees, a0 < a1).
   void arc(P c, double r0, double r1, double a0, double a1, Color k) {
-    const int n = std::max(2, static_cast<int>(std::ceil((a1 - a0) / 3.0)));
+    const double turns = (a1 - a0) / 360.0;
+    const int n = std::max(2, static_cast<int>(std::ceil(turns * std::clamp(sides_per_turn(r1), 60.0, 240.0))));
     for (int i = 0; i < n; ++i) {
       const double t0 = a0 + (a1 - a0) * i / n, t1 = a0 + (a1 - a0) * (i + 1) / n;
       quad(polar(c, t0, r0), polar(c, t0, r1), polar(c, t1, r1), polar(c, t1, r0), k);
     }
   }
+  // A disk of radius r pixels, 8 to 24 sides: the trail's twenty 3 px dots
+  // were half the triangles of a frame with 24 sides each.
   void disk(P c, double r, Color k) {
-    const int n = 24;
+    const int n = std::clamp(static_cast<int>(std::ceil(sides_per_turn(r))), 8, 24);
     for (int i = 0; i < n; ++i) tri(c, polar(c, 360.0 * i / n, r), polar(c, 360.0 * (i + 1) / n, r), k);
   }
   // A convex polygon as a fan.
@@ -193,6 +202,39 @@ std::vector<Vertex> scene_triangles(const Scene& sc, int width_px, int height_px
     }
   }
   return v;
+}
+
+std::vector<PixelRect> touched_tiles(const std::vector<Vertex>& tris, int width_px, int height_px,
+                                     int tile_px) {
+  const int cols = (width_px + tile_px - 1) / tile_px, rows = (height_px + tile_px - 1) / tile_px;
+  std::vector<char> hit(static_cast<std::size_t>(cols) * rows, 0);
+  auto cell = [&](double px, int n) { return std::clamp(static_cast<int>(std::floor(px / tile_px)), 0, n - 1); };
+  for (std::size_t i = 0; i + 2 < tris.size(); i += 3) {
+    const float x0 = std::min({tris[i].x, tris[i + 1].x, tris[i + 2].x});
+    const float x1 = std::max({tris[i].x, tris[i + 1].x, tris[i + 2].x});
+    const float y0 = std::min({tris[i].y, tris[i + 1].y, tris[i + 2].y});
+    const float y1 = std::max({tris[i].y, tris[i + 1].y, tris[i + 2].y});
+    if (x1 < -1 || y1 < -1 || x0 > width_px + 1 || y0 > height_px + 1) continue;  // off the image
+    const int c0 = cell(x0 - 1.0, cols), c1 = cell(x1 + 1.0, cols);
+    const int r0 = cell(y0 - 1.0, rows), r1 = cell(y1 + 1.0, rows);
+    for (int r = r0; r <= r1; ++r) {
+      for (int c = c0; c <= c1; ++c) hit[static_cast<std::size_t>(r) * cols + c] = 1;
+    }
+  }
+  std::vector<PixelRect> runs;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols;) {
+      if (!hit[static_cast<std::size_t>(r) * cols + c]) {
+        ++c;
+        continue;
+      }
+      const int start = c;
+      while (c < cols && hit[static_cast<std::size_t>(r) * cols + c]) ++c;
+      runs.push_back({start * tile_px, r * tile_px, std::min(c * tile_px, width_px),
+                      std::min((r + 1) * tile_px, height_px)});
+    }
+  }
+  return runs;
 }
 
 }  // namespace usv::render

@@ -36,4 +36,15 @@ struct Vertex {
 };
 std::vector<Vertex> scene_triangles(const Scene& scene, int width_px, int height_px);
 
+// A rectangle of pixels [x0, x1) x [y0, y1), y down.
+struct PixelRect {
+  int x0, y0, x1, y1;
+};
+// The tiles (tile x tile pixels, clipped to the image) that any of the
+// triangles can touch, merged into runs along each row of tiles: outside them
+// every pixel is the background. Conservative: each triangle's bounding box
+// grown by a pixel.
+std::vector<PixelRect> touched_tiles(const std::vector<Vertex>& triangles, int width_px,
+                                     int height_px, int tile_px);
+
 }  // namespace usv::render

@@ -2,6 +2,7 @@
 // picture shows where (checked against the layout's own geometry rules).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -167,6 +168,74 @@ TEST(PngTest, RoundTripsPixelsExactly) {
   EXPECT_FALSE(decode_png(junk, back, error));
   std::vector<std::uint8_t> truncated(bytes.begin(), bytes.begin() + bytes.size() / 2);
   EXPECT_FALSE(decode_png(truncated, back, error));
+}
+
+TEST(PngTest, KeepsAlphaWhenTheImageIsNotOpaque) {
+  // Opaque frames are written as RGB; anything translucent must keep its alpha.
+  Image img = draw(scene(45, 10));
+  img.rgba[3] = 0;
+  img.rgba[4 * 1000 + 3] = 128;
+  Image back;
+  std::string error;
+  ASSERT_TRUE(decode_png(encode_png(img), back, error)) << error;
+  EXPECT_EQ(back.rgba, img.rgba);
+}
+
+// Random triangles, with a point inside each: it must lie in one of the tiles.
+TEST(TilesTest, EveryTrianglePixelLiesInATouchedTile) {
+  std::srand(7);
+  auto uniform = [](double lo, double hi) { return lo + (hi - lo) * std::rand() / RAND_MAX; };
+  for (int round = 0; round < 200; ++round) {
+    std::vector<Vertex> tri;
+    for (int i = 0; i < 3; ++i) {
+      tri.push_back({static_cast<float>(uniform(-50, 690)), static_cast<float>(uniform(-50, 530)), 1, 1, 1, 1});
+    }
+    const auto runs = touched_tiles(tri, 640, 480, 16);
+    for (int k = 0; k < 50; ++k) {
+      double a = uniform(0, 1), b = uniform(0, 1);
+      if (a + b > 1) a = 1 - a, b = 1 - b;
+      const double x = tri[0].x + a * (tri[1].x - tri[0].x) + b * (tri[2].x - tri[0].x);
+      const double y = tri[0].y + a * (tri[1].y - tri[0].y) + b * (tri[2].y - tri[0].y);
+      if (x < 0 || y < 0 || x >= 640 || y >= 480) continue;
+      const bool inside = std::any_of(runs.begin(), runs.end(), [&](const PixelRect& r) {
+        return x >= r.x0 && x < r.x1 && y >= r.y0 && y < r.y1;
+      });
+      EXPECT_TRUE(inside) << "round " << round << " point " << x << "," << y;
+    }
+  }
+  EXPECT_TRUE(touched_tiles({}, 640, 480, 16).empty());
+  const std::vector<Vertex> off_image = {{-90, -90, 1, 1, 1, 1}, {-80, -90, 1, 1, 1, 1}, {-90, -80, 1, 1, 1, 1}};
+  EXPECT_TRUE(touched_tiles(off_image, 640, 480, 16).empty());
+}
+
+// The renderer resolves only the touched tiles: everywhere else must be the
+// background, and the tiles must hold the picture.
+TEST(TilesTest, OutsideTheTouchedTilesAFrameIsBackground) {
+  const Scene s = scene(-135, 35);
+  const Image img = draw(s, 640, 480);
+  const auto runs = touched_tiles(scene_triangles(s, 640, 480), 640, 480, 16);
+  ASSERT_FALSE(runs.empty());
+  const std::uint8_t* bg = pixel(img, 0, 0);
+  EXPECT_TRUE(near_color(bg, std::lround(kBackground[0] * 255), std::lround(kBackground[1] * 255),
+                         std::lround(kBackground[2] * 255), 1));
+  long outside = 0, differing_inside = 0;
+  for (int y = 0; y < 480; ++y) {
+    for (int x = 0; x < 640; ++x) {
+      const bool inside = std::any_of(runs.begin(), runs.end(), [&](const PixelRect& r) {
+        return x >= r.x0 && x < r.x1 && y >= r.y0 && y < r.y1;
+      });
+      const std::uint8_t* p = pixel(img, x, y);
+      const bool background = std::equal(p, p + 4, bg);
+      if (!inside) {
+        ++outside;
+        EXPECT_TRUE(background) << x << "," << y;
+      } else if (!background) {
+        ++differing_inside;
+      }
+    }
+  }
+  EXPECT_GT(outside, 640 * 480 / 2);         // most of the sea is skipped
+  EXPECT_GT(differing_inside, 640 * 480 / 50);  // and the picture is there
 }
 
 TEST(CompareTest, CountsPixelsBeyondTheTolerance) {
