@@ -67,9 +67,12 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   signal(SIGPIPE, SIG_IGN);
 
-  // Frames are drawn on one render thread that owns the OSMesa context
-  // (llvmpipe brings its own rasterizer threads). Two contexts on two threads
-  // measured slower on 2 cores (docs/BENCHMARKS.md).
+  // Frames are drawn on one render thread that owns the OSMesa context and
+  // encoded on the cores beside it. llvmpipe rasterizes on that thread
+  // (LP_NUM_THREADS=0, unless the caller chose): its own rasterizer threads
+  // only take the cores from the encoders (docs/BENCHMARKS.md). Set here,
+  // before any thread exists, because setenv is not thread-safe.
+  setenv("LP_NUM_THREADS", "0", /*overwrite=*/0);
   usv::server::RenderService renderer(1);
   if (std::string why; renderer.ok(why)) {
     options.frame = [&renderer](const usv::server::FrameRequest& f, std::string& error) {

@@ -6,11 +6,16 @@
 
 namespace usv::server {
 
-RenderService::RenderService(unsigned threads, std::size_t max_queued)
+RenderService::RenderService(unsigned threads, std::size_t max_queued, unsigned encoders)
     : thread_count_(std::max(1u, threads)), max_queued_(max_queued) {
-  for (unsigned i = 0; i < thread_count_; ++i) threads_.emplace_back([this] { run(); });
+  if (encoders == 0) {
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    encoders = cores > thread_count_ ? cores - thread_count_ : 1;
+  }
+  for (unsigned i = 0; i < thread_count_; ++i) threads_.emplace_back([this] { render_loop(); });
+  for (unsigned i = 0; i < encoders; ++i) encoders_.emplace_back([this] { encode_loop(); });
   std::unique_lock lock(m_);
-  cv_.wait(lock, [this] { return ready_ == thread_count_; });  // contexts are made on their threads
+  ready_cv_.wait(lock, [this] { return ready_ == thread_count_; });  // contexts are made on their threads
 }
 
 RenderService::~RenderService() {
@@ -18,8 +23,10 @@ RenderService::~RenderService() {
     std::lock_guard lock(m_);
     stopping_ = true;
   }
-  cv_.notify_all();
-  for (auto& t : threads_) t.join();
+  render_cv_.notify_all();
+  for (auto& t : threads_) t.join();  // render threads hand their last frames on first
+  encode_cv_.notify_all();
+  for (auto& t : encoders_) t.join();
 }
 
 bool RenderService::ok(std::string& why) const {
@@ -35,14 +42,14 @@ std::string RenderService::gl_renderer() const {
 
 std::vector<std::uint8_t> RenderService::frame_png(const render::Scene& scene, int width_px, int height_px,
                                                    std::string& error) {
-  std::future<std::pair<render::Image, std::string>> result;
+  std::future<std::pair<std::vector<std::uint8_t>, std::string>> result;
   {
     std::lock_guard lock(m_);
     if (!init_error_.empty()) {
       error = init_error_;
       return {};
     }
-    if (jobs_.size() >= max_queued_) {
+    if (in_flight_ >= max_queued_) {
       error = "the renderer is busy; try again";
       return {};
     }
@@ -52,22 +59,24 @@ std::vector<std::uint8_t> RenderService::frame_png(const render::Scene& scene, i
     job->height = height_px;
     result = job->done.get_future();
     jobs_.push_back(std::move(job));
+    ++in_flight_;
   }
-  cv_.notify_all();
-  auto [image, why] = result.get();
-  if (!why.empty()) {
-    error = why;
-    return {};
+  render_cv_.notify_one();
+  auto [png, why] = result.get();
+  {
+    std::lock_guard lock(m_);
+    --in_flight_;
   }
-  return render::encode_png(image);
+  if (!why.empty()) error = why;
+  return png;
 }
 
-void RenderService::run() {
+void RenderService::render_loop() {
   std::string error;
   std::unique_ptr<render::Renderer> renderer = render::make_osmesa_renderer(error);
-  if (renderer) {  // compile the shaders now, not on the first request
+  if (renderer) {  // compile the shaders and size the buffers now, not on the first request
     render::Image warm;
-    renderer->render(render::Scene{}, 64, 64, warm, error);
+    renderer->render(render::Scene{}, 640, 480, warm, error);
     error.clear();
   }
   {
@@ -76,23 +85,51 @@ void RenderService::run() {
     if (renderer) gl_renderer_ = renderer->gl_renderer();
     ++ready_;
   }
-  cv_.notify_all();
+  ready_cv_.notify_all();
   for (;;) {
     std::unique_ptr<Job> job;
     {
       std::unique_lock lock(m_);
-      cv_.wait(lock, [this] { return stopping_ || !jobs_.empty(); });
+      render_cv_.wait(lock, [this] { return stopping_ || !jobs_.empty(); });
       if (jobs_.empty()) return;  // stopping, nothing left
       job = std::move(jobs_.front());
       jobs_.pop_front();
     }
-    std::pair<render::Image, std::string> out;
+    std::string why;
     if (!renderer) {
-      out.second = "no renderer";
-    } else if (!renderer->render(job->scene, job->width, job->height, out.first, out.second) && out.second.empty()) {
-      out.second = "rendering failed";
+      why = "no renderer";
+    } else if (!renderer->render(job->scene, job->width, job->height, job->image, why) && why.empty()) {
+      why = "rendering failed";
     }
-    job->done.set_value(std::move(out));
+    if (!why.empty()) {
+      job->done.set_value({{}, why});
+      continue;
+    }
+    {
+      std::lock_guard lock(m_);
+      encodes_.push_back(std::move(job));
+    }
+    encode_cv_.notify_one();
+  }
+}
+
+void RenderService::encode_loop() {
+  for (;;) {
+    std::unique_ptr<Job> job;
+    {
+      std::unique_lock lock(m_);
+      // Stop only when no render thread can hand on another frame.
+      encode_cv_.wait(lock, [this] { return !encodes_.empty() || (stopping_ && jobs_.empty()); });
+      if (encodes_.empty()) return;
+      job = std::move(encodes_.front());
+      encodes_.pop_front();
+    }
+    std::vector<std::uint8_t> png = render::encode_png(job->image);
+    if (png.empty()) {
+      job->done.set_value({{}, "PNG encoding failed"});
+    } else {
+      job->done.set_value({std::move(png), {}});
+    }
   }
 }
 

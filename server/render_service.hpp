@@ -1,6 +1,9 @@
-// The server's render threads: each owns an OSMesa context (contexts belong
-// to one thread) and takes frames from one queue; callers encode the PNG on
-// their own thread, so encoding runs in parallel too.
+// The server's frames: render threads, each owning an OSMesa context
+// (contexts belong to one thread), take frames from one queue, and encoder
+// threads turn the pictures into PNG bytes. Rendering is the serial part, so
+// the encoders are bounded to the cores left beside the render threads: more
+// encoders than that would only take CPU from the render thread, and every
+// frame queued behind it would wait longer (docs/BENCHMARKS.md).
 #pragma once
 
 #include <condition_variable>
@@ -19,7 +22,8 @@ namespace usv::server {
 
 class RenderService {
  public:
-  explicit RenderService(unsigned threads = 1, std::size_t max_queued = 32);
+  // encoders = 0: one per core beyond the render threads, at least one.
+  explicit RenderService(unsigned threads = 1, std::size_t max_queued = 32, unsigned encoders = 0);
   ~RenderService();
   RenderService(const RenderService&) = delete;
   RenderService& operator=(const RenderService&) = delete;
@@ -36,19 +40,23 @@ class RenderService {
   struct Job {
     render::Scene scene;
     int width, height;
-    std::promise<std::pair<render::Image, std::string>> done;
+    render::Image image;  // rendered, waiting for an encoder
+    std::promise<std::pair<std::vector<std::uint8_t>, std::string>> done;
   };
-  void run();
+  void render_loop();
+  void encode_loop();
 
   const unsigned thread_count_;
   const std::size_t max_queued_;
   mutable std::mutex m_;
-  std::condition_variable cv_;
-  std::deque<std::unique_ptr<Job>> jobs_;
+  std::condition_variable render_cv_, encode_cv_, ready_cv_;
+  std::deque<std::unique_ptr<Job>> jobs_;     // waiting for a render thread
+  std::deque<std::unique_ptr<Job>> encodes_;  // waiting for an encoder
+  std::size_t in_flight_ = 0;                 // accepted and not yet answered
   bool stopping_ = false;
   unsigned ready_ = 0;  // render threads that made (or failed to make) their context
   std::string init_error_, gl_renderer_;
-  std::vector<std::thread> threads_;
+  std::vector<std::thread> threads_, encoders_;
 };
 
 }  // namespace usv::server

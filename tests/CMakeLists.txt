@@ -45,7 +45,9 @@ set_tests_properties(snapshot.paper1_golden snapshot.missing_golden_fails PROPER
 
 add_executable(render_service_tests server/render_service_test.cpp)
 target_link_libraries(render_service_tests PRIVATE usv_render_service GTest::gtest_main usv_options)
-gtest_discover_tests(render_service_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
+# A server test: its threads run under ThreadSanitizer too.
+gtest_discover_tests(render_service_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server
+                     ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
 
 # The dashboard in real headless Chromium (playwright-core from web/node_modules,
 # Debian's /usr/bin/chromium). ./scripts/test installs both first.

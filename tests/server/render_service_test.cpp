@@ -3,12 +3,17 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <thread>
 
 #include "render/png.hpp"
 
 namespace usv::server {
 namespace {
+
+// As in the server (server/main.cpp): llvmpipe rasterizes on the render
+// thread. Mesa's own worker threads are not instrumented for ThreadSanitizer.
+const bool kOneThreadRaster = [] { return setenv("LP_NUM_THREADS", "0", 0) == 0; }();
 
 TEST(RenderServiceTest, ConcurrentCallersAllGetTheSameValidPng) {
   RenderService service;
@@ -36,6 +41,34 @@ TEST(RenderServiceTest, ConcurrentCallersAllGetTheSameValidPng) {
   ASSERT_TRUE(render::decode_png(pngs[0], img, error)) << error;
   EXPECT_EQ(img.width, 320);
   EXPECT_EQ(img.height, 240);
+}
+
+// A frame counts against the limit until it is answered, encoding included:
+// with room for one, a burst gets one picture and "busy" for the rest, and
+// every caller is answered.
+TEST(RenderServiceTest, BeyondTheLimitCallersAreToldBusyAndNoneHangs) {
+  RenderService service(1, /*max_queued=*/1, /*encoders=*/1);
+  std::vector<std::vector<std::uint8_t>> pngs(8);
+  std::vector<std::string> errors(pngs.size());
+  std::vector<std::thread> callers;
+  for (std::size_t i = 0; i < pngs.size(); ++i) {
+    callers.emplace_back([&, i] { pngs[i] = service.frame_png(render::Scene{}, 1024, 1024, errors[i]); });
+  }
+  for (auto& t : callers) t.join();
+  std::size_t served = 0, busy = 0;
+  for (std::size_t i = 0; i < pngs.size(); ++i) {
+    if (!pngs[i].empty()) {
+      ++served;
+      EXPECT_TRUE(errors[i].empty());
+    } else {
+      ++busy;
+      EXPECT_NE(errors[i].find("busy"), std::string::npos) << errors[i];
+    }
+  }
+  EXPECT_GE(served, 1u);
+  EXPECT_GE(busy, 1u);  // 8 callers at once against room for 1, each frame some ms long
+  std::string error;
+  EXPECT_FALSE(service.frame_png(render::Scene{}, 64, 64, error).empty()) << error;  // and it recovers
 }
 
 TEST(RenderServiceTest, BadSizeIsAnErrorNotACrash) {
