@@ -74,9 +74,16 @@ std::vector<std::uint8_t> RenderService::frame_png(const render::Scene& scene, i
 void RenderService::render_loop() {
   std::string error;
   std::unique_ptr<render::Renderer> renderer = render::make_osmesa_renderer(error);
-  if (renderer) {  // compile the shaders and size the buffers now, not on the first request
+  if (renderer) {
+    // Compile the shaders and size the buffers now, not on the first request:
+    // a scene with translucent parts (error wedge, trail, turn rate) too, as
+    // llvmpipe compiles a shader variant per blend state on first use.
+    render::Scene warm_scene;
+    warm_scene.psi_deg = 10;
+    warm_scene.r_deg_s = 3;
+    warm_scene.trail_psi_deg = {6, 8, 10};
     render::Image warm;
-    renderer->render(render::Scene{}, 640, 480, warm, error);
+    renderer->render(warm_scene, 640, 480, warm, error);
     error.clear();
   }
   {
