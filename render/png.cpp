@@ -32,7 +32,7 @@ bool write_image(png_structp png, png_infop info, const Image& image, int zlib_l
   if (setjmp(png_jmpbuf(png))) return false;
   png_set_compression_level(png, zlib_level);
   // No row filter: the flat-coloured picture deflates as well without one, and faster
-  // (measured: 2.1 ms and 22 KB against 2.2 ms and 23 KB with SUB at 640x480).
+  // (measured as RGBA: 2.1 ms and 22 KB against 2.2 ms and 23 KB with SUB at 640x480).
   png_set_filter(png, 0, PNG_FILTER_NONE);
   png_set_IHDR(png, info, static_cast<png_uint_32>(image.width), static_cast<png_uint_32>(image.height), 8,
                opaque ? PNG_COLOR_TYPE_RGB : PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE,

@@ -9,8 +9,8 @@
 
 namespace usv::render {
 
-// zlib level 1: a 640x480 frame encodes in about 2 ms, against ~5.5 ms at the
-// default level 6, for files about half again as large (docs/BENCHMARKS.md).
+// zlib level 1: a 640x480 frame encodes in about 1.8 ms, against about 3.4 ms at
+// the default level 6, for files about 60% larger (docs/BENCHMARKS.md).
 constexpr int kPngFastLevel = 1;
 
 std::vector<std::uint8_t> encode_png(const Image& image, int zlib_level = kPngFastLevel);

@@ -1,8 +1,6 @@
 #include "sim/metrics.hpp"
 
-#include <algorithm>
 #include <cmath>
-
 
 namespace usv {
 

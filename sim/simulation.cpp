@@ -57,9 +57,9 @@ Vec<2> advance_plant(const NorrbinModel& m, const Disturbance& omega, double u, 
 // DSC filter (eqs. 6/16) and ESO (eqs. 11/17) of both designs, with their
 // inputs held: xbar2, the measured heading y and the command term b_tau.
 // x = (alpha, z1, z2, z3 = sigma_hat).
-std::array<Pair, 4> advance_designs(double inv_varsigma, const EsoGains& l, const Pair& xbar2,
-                                    const Pair& y, const Pair& b_tau, const StepSize& h,
-                                    const std::array<Pair, 4>& x) {
+Vec<4, Pair> advance_designs(double inv_varsigma, const EsoGains& l, const Pair& xbar2,
+                             const Pair& y, const Pair& b_tau, const StepSize& h,
+                             const Vec<4, Pair>& x) {
   return rk4_step(
       [&](double, const Vec<4, Pair>& v) {
         const EsoRates<Pair> d = eso_rates(l, v[1], v[2], v[3], y, b_tau);
@@ -175,8 +175,8 @@ void Simulation::step() {
   const StepSize h(params_.dt);
   // 4. Advance every block over [t_k, t_k + h) with the sampled values held.
   const Vec<2> plant = advance_plant(model_, omega_, s.u, s.t, h, {s.psi, s.r});
-  const std::array<Pair, 4> d = advance_designs(gains_.inv_varsigma, eso_gains_, held_.xbar2,
-                                                held_.y, held_.b_tau, h, designs_);
+  const Vec<4, Pair> d = advance_designs(gains_.inv_varsigma, eso_gains_, held_.xbar2, held_.y,
+                                         held_.b_tau, h, designs_);
 
   // A run that diverges says so and keeps its last finite sample.
   // !(|x| <= limit) is also true for NaN and infinity. The sum of magnitudes
