@@ -34,8 +34,10 @@ find_package(benchmark REQUIRED)
 
 add_subdirectory(sim)
 add_subdirectory(render)
-add_subdirectory(tools)
+add_subdirectory(scene)
+add_subdirectory(io)
 add_subdirectory(server)
+add_subdirectory(apps)
 
 enable_testing()
 add_subdirectory(tests)

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "render/picture.hpp"
 #include "render/renderer.hpp"
 
 namespace usv::render {
@@ -168,7 +169,8 @@ class OsmesaRenderer final : public Renderer {
                  GL_STREAM_DRAW);
     glViewport(0, 0, w, h);
     glDisable(GL_DEPTH_TEST);
-    glClearColor(kBackground[0], kBackground[1], kBackground[2], kBackground[3]);
+    const Rgba bg = ship_picture().background;
+    glClearColor(bg.r, bg.g, bg.b, bg.a);
 
     // The scene, into the multisampled buffer.
     glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
@@ -263,10 +265,9 @@ class OsmesaRenderer final : public Renderer {
 
 }  // namespace
 
+void pin_default_driver() { setenv("GALLIUM_DRIVER", "llvmpipe", /*overwrite=*/0); }
+
 std::unique_ptr<Renderer> make_osmesa_renderer(std::string& error) {
-  // Pin the CPU driver unless the caller chose one (outputs are only
-  // reproducible per driver: softpipe differs from llvmpipe on edges).
-  setenv("GALLIUM_DRIVER", "llvmpipe", /*overwrite=*/0);
   auto r = std::make_unique<OsmesaRenderer>();
   if (!r->init(error)) return nullptr;
   return r;

@@ -21,15 +21,18 @@ class Renderer {
   virtual std::string backend() const = 0;      // "osmesa"
 };
 
+// Pins Mesa's CPU driver llvmpipe unless the environment already names one
+// (outputs are only reproducible per driver: softpipe differs on edges).
+// It sets an environment variable: call it before any thread is started.
+void pin_default_driver();
+
 // A core-profile OSMesa context with a 4x multisampled framebuffer, made
 // current on the calling thread. nullptr with a reason on failure.
 std::unique_ptr<Renderer> make_osmesa_renderer(std::string& error);
 
-// The background every backend clears to before drawing (the sea), RGBA 0..1.
-constexpr float kBackground[4] = {0.04f, 0.16f, 0.29f, 1.f};
-
-// The geometry of a scene as coloured triangles in pixel coordinates (x right,
-// y down), drawn in order over the background: what every backend draws.
+// The ship picture (render/picture.hpp) of a scene as coloured triangles in
+// pixel coordinates (x right, y down), drawn in order over the picture's
+// background: what every backend draws.
 struct Vertex {
   float x, y;
   float r, g, b, a;

@@ -7,15 +7,17 @@
 
 namespace usv::render {
 
+// The rudder range drawn when the run sets no rudder limit: a ship rudder's
+// usual hard-over angle.
+constexpr double kDefaultRudderLimitDeg = 35.0;
+
 struct Scene {
   double psi_deg = 0;           // heading
   double psi_d_deg = 0;         // desired heading
   double rudder_deg = 0;        // rudder angle applied, Q(tau) after any limit
-  double rudder_command_deg = 0;  // what the controller asked for (tau), for "saturated"
-  double rudder_limit_deg = 35;   // gauge range and physical limit
+  double rudder_command_deg = 0;  // the quantized command Q(tau), for "saturated"
+  double rudder_limit_deg = kDefaultRudderLimitDeg;  // gauge range and physical limit; <= 0: the default
   double r_deg_s = 0;           // yaw rate (drawn as a turn-rate arc)
-  double t_s = 0;               // sim time (tick marks along the gauge's base)
-  double chi = 0;               // quantization step (drawn as the gauge's grid)
   std::vector<double> trail_psi_deg;  // past headings, oldest first
 };
 

@@ -1,12 +1,9 @@
 # The only targets with threads, pacing, HTTP and JSON on the wire.
-add_library(usv_server session.cpp http_server.cpp)
+add_library(usv_server sample_ring.cpp session.cpp session_manager.cpp pacer.cpp views.cpp http_server.cpp)
 target_include_directories(usv_server PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(usv_server PUBLIC usv_io Threads::Threads PRIVATE PkgConfig::HTTPLIB usv_options)
+target_link_libraries(usv_server PUBLIC usv_io usv_scene Threads::Threads PRIVATE PkgConfig::HTTPLIB usv_options)
 
 # The render thread for GET .../frame.png: composed with the server in main().
 add_library(usv_render_service render_service.cpp)
 target_include_directories(usv_render_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(usv_render_service PUBLIC usv_render Threads::Threads PRIVATE usv_options)
-
-add_executable(usv-server main.cpp)
-target_link_libraries(usv-server PRIVATE usv_server usv_render_service usv_options)

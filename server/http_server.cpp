@@ -7,13 +7,14 @@
 #include <cmath>
 #include <filesystem>
 
-#include "tools/usv_io.hpp"
+#include "io/io.hpp"
+#include "server/pacer.hpp"
+#include "server/stream_limits.hpp"
+#include "server/views.hpp"
 
 namespace usv::server {
 namespace {
 
-constexpr int kDefaultRate = 30, kMaxRate = 60;
-constexpr int kDefaultSamplesPerSecond = 250, kMaxSamplesPerSecond = 2000;
 constexpr auto kWaitSlice = std::chrono::milliseconds(50);  // streams notice stop() this fast
 constexpr auto kHeartbeat = std::chrono::seconds(1);
 constexpr std::size_t kMaxLabel = 80;
@@ -57,6 +58,7 @@ bool query_int(const httplib::Request& req, const char* name, int lo, int hi, in
 // One open SSE stream's cursor.
 struct StreamState {
   std::shared_ptr<Session> session;
+  std::string label;
   long long cursor = -1;  // newest sample sent
   std::uint64_t seen_change = ~0ull;
   Clock::time_point next_event;
@@ -83,10 +85,12 @@ class Listener : public httplib::Server {
 struct HttpServer::Impl {
   explicit Impl(ServerOptions o)
       : options(std::move(o)),
-        manager(ManagerOptions{options.max_sessions, options.idle_timeout}) {}
+        manager(ManagerOptions{options.max_sessions, options.idle_timeout}),
+        pacer(manager) {}
 
   ServerOptions options;
   SessionManager manager;
+  Pacer pacer;
   Listener http;
   std::atomic<bool> stopping{false};
   std::atomic<std::size_t> streams{0};
@@ -147,13 +151,9 @@ void HttpServer::Impl::routes() {
                          {"streams", streams.load()}, {"uptime_s", up}});
   });
 
-  http.Get("/api/schema", [](const httplib::Request&, httplib::Response& res) {
-    json schema = io::schema_to_json();
-    schema["time_scale"] = {{"min", 0.1}, {"max", 50}, {"default", 1}};
-    schema["stream"] = {{"rate_default", kDefaultRate}, {"rate_max", kMaxRate},
-                        {"samples_per_s_default", kDefaultSamplesPerSecond},
-                        {"fields", kStreamFields}};
-    send_json(res, 200, schema);
+  http.Get("/api/schema", [schema = schema_json(options.defaults).dump()](const httplib::Request&,
+                                                                           httplib::Response& res) {
+    res.set_content(schema, "application/json");
   });
 
   http.Post("/api/sessions", [this](const httplib::Request& req, httplib::Response& res) {
@@ -167,20 +167,20 @@ void HttpServer::Impl::routes() {
       }
       label = body["label"];
     }
-    Params p;
+    Params p = options.defaults;
     static constexpr std::string_view kExtra[] = {"label"};
     if (auto errors = io::apply_json(body, p, kExtra); !errors.empty()) {
       send_param_errors(res, errors);
       return;
     }
-    auto s = manager.create(p, label);
+    auto s = manager.create(p, label, Clock::now());
     if (!s) {
       send_error(res, 503, "The server already runs its maximum of " +
                                std::to_string(options.max_sessions) +
                                " sessions; delete one or try again later.");
       return;
     }
-    json answer = s->detail();
+    json answer = detail_json(s->view());
     answer["token"] = s->token();  // only the creator ever sees it
     answer["stream"] = "/api/sessions/" + s->id() + "/stream";
     send_json(res, 201, answer);
@@ -188,14 +188,14 @@ void HttpServer::Impl::routes() {
 
   http.Get("/api/sessions", [this](const httplib::Request&, httplib::Response& res) {
     json list = json::array();
-    for (const auto& s : manager.list()) list.push_back(s->summary());
+    for (const auto& s : manager.list()) list.push_back(summary_json(s->view()));
     send_json(res, 200, {{"sessions", list}});
   });
 
   http.Get(R"(/api/sessions/([0-9a-f]+))", [this](const httplib::Request& req, httplib::Response& res) {
     if (auto s = session_or_404(req, res)) {
       s->touch(Clock::now());
-      send_json(res, 200, s->detail());
+      send_json(res, 200, detail_json(s->view()));
     }
   });
 
@@ -209,26 +209,25 @@ void HttpServer::Impl::routes() {
   http.Patch(R"(/api/sessions/([0-9a-f]+)/params)",
              [this](const httplib::Request& req, httplib::Response& res) {
                auto s = authorized(req, res);
-               json body, answer;
+               json body;
                if (!s || !body_object(req, res, false, body)) return;
-               if (auto errors = s->patch_params(body, answer); !errors.empty()) {
-                 send_param_errors(res, errors);
-                 return;
-               }
-               send_json(res, 200, answer);
+               auto errors = s->patch_params([&body](Params& p) { return io::apply_json(body, p); });
+               if (!errors.empty()) return send_param_errors(res, errors);
+               send_json(res, 200, state_json(s->view()));
              });
 
   http.Post(R"(/api/sessions/([0-9a-f]+)/control)",
             [this](const httplib::Request& req, httplib::Response& res) {
               auto s = authorized(req, res);
-              json body, answer;
+              json body;
               if (!s || !body_object(req, res, false, body)) return;
-              std::string action;
+              Action action = Action::kNone;
               std::optional<double> time_scale;
               for (const auto& [key, value] : body.items()) {
                 if (key == "action") {
-                  if (!value.is_string()) return send_error(res, 400, "action must be a string.", key);
-                  action = value;
+                  const auto parsed = value.is_string() ? parse_action(value.get<std::string>()) : std::nullopt;
+                  if (!parsed) return send_error(res, 400, "action must be one of pause, resume, reset, step.", key);
+                  action = *parsed;
                 } else if (key == "time_scale") {
                   if (!value.is_number()) return send_error(res, 400, "time_scale must be a number.", key);
                   time_scale = value.get<double>();
@@ -236,14 +235,12 @@ void HttpServer::Impl::routes() {
                   return send_error(res, 400, "'" + key + "' is not a control field (action, time_scale).", key);
                 }
               }
-              if (action.empty() && !time_scale) {
+              if (action == Action::kNone && !time_scale) {
                 return send_error(res, 400, "Send an action (pause, resume, reset, step) or a time_scale.");
               }
-              const ControlResult r = s->control(action, time_scale, answer);
-              if (r.http_status != 200) {
-                return send_error(res, r.http_status, r.error, r.key);
-              }
-              send_json(res, 200, answer);
+              const ControlResult r = s->control(action, time_scale, Clock::now());
+              if (r.http_status != 200) return send_error(res, r.http_status, r.error, r.key);
+              send_json(res, 200, state_json(s->view()));
             });
 
   http.Get(R"(/api/sessions/([0-9a-f]+)/stream)",
@@ -261,7 +258,8 @@ void HttpServer::Impl::routes() {
                return send_error(res, 400, error, req.has_param("width") ? "width" : "height");
              }
              s->touch(Clock::now());
-             const FrameRequest frame{s->latest_sample(), s->params_in_force(), s->trail(0.1, 20), w, h};
+             Session::FrameState state = s->frame_state();
+             const FrameRequest frame{state.sample, state.params, std::move(state.trail_psi), w, h};
              std::vector<std::uint8_t> png = options.frame(frame, error);
              if (png.empty()) return send_error(res, 503, "No frame: " + error);
              res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
@@ -273,7 +271,7 @@ void HttpServer::Impl::stream(const httplib::Request& req, httplib::Response& re
   if (!s) return;
   int rate = 0, samples_per_s = 0;
   std::string error;
-  if (!query_int(req, "rate", 1, kMaxRate, kDefaultRate, rate, error)) return send_error(res, 400, error, "rate");
+  if (!query_int(req, "rate", 1, kMaxEventRate, kDefaultEventRate, rate, error)) return send_error(res, 400, error, "rate");
   if (!query_int(req, "samples_per_s", 1, kMaxSamplesPerSecond, kDefaultSamplesPerSecond, samples_per_s, error)) {
     return send_error(res, 400, error, "samples_per_s");
   }
@@ -286,6 +284,7 @@ void HttpServer::Impl::stream(const httplib::Request& req, httplib::Response& re
   manager.stream_opened(*s);
   auto st = std::make_shared<StreamState>();
   st->session = s;
+  st->label = s->view().label;
   st->period = std::chrono::nanoseconds(1'000'000'000 / rate);
   st->max_rows = static_cast<std::size_t>(std::max(1, (samples_per_s + rate - 1) / rate));
   st->next_event = Clock::now();
@@ -295,7 +294,7 @@ void HttpServer::Impl::stream(const httplib::Request& req, httplib::Response& re
       "text/event-stream",  // exactly this, or httplib compresses the stream
       [this, st](std::size_t, httplib::DataSink& sink) { return stream_step(*st, sink); },
       [this, st](bool) {
-        manager.stream_closed(*st->session);
+        manager.stream_closed(*st->session, Clock::now());
         streams.fetch_sub(1);
       });
 }
@@ -319,17 +318,17 @@ bool HttpServer::Impl::stream_step(StreamState& st, httplib::DataSink& sink) {
   const auto now = Clock::now();
   st.next_event = std::max(st.next_event + st.period, now);
   const std::uint64_t change = s.change_version();
-  StreamEvent ev = s.stream_event(st.cursor, st.max_rows);
+  const StreamBatch batch = s.stream_batch(st.cursor, st.max_rows);
   std::string frame;
   if (st.first) frame = "retry: 1000\n";
-  if (ev.changed || change != st.seen_change) {
-    frame += "data: " + ev.body.dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
+  if (batch.changed || change != st.seen_change) {
+    frame += "data: " + stream_event_json(s.id(), st.label, batch).dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
   } else if (now - st.last_write >= kHeartbeat) {
     frame += ": heartbeat\n\n";  // paused or diverged: nothing new to say
   }
   st.first = false;
   st.seen_change = change;
-  st.cursor = ev.last_k;
+  st.cursor = batch.last_k;
   if (frame.empty()) return true;
   st.last_write = now;
   return sink.write(frame.data(), frame.size());
@@ -391,7 +390,8 @@ void HttpServer::listen() { impl_->http.listen_after_bind(); }
 void HttpServer::stop() {
   Impl& m = *impl_;
   if (m.stopping.exchange(true)) return;
-  m.manager.stop();  // also wakes every stream waiting on a session
+  m.pacer.stop();
+  m.manager.wake_all();  // streams waiting on a session notice `stopping`
   m.http.stop();
 }
 

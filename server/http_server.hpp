@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "server/session.hpp"
+#include "server/session_manager.hpp"
 
 namespace usv::server {
 
@@ -34,6 +34,7 @@ struct ServerOptions {
   std::size_t extra_workers = 16;  // workers beyond the stream cap, for other requests
   std::chrono::seconds idle_timeout{300};
   std::size_t max_body_bytes = 16 * 1024;
+  Params defaults;      // what a new session starts from before its own keys
   FrameFunction frame;  // optional
 };
 

@@ -2,19 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <random>
 
-#include "tools/usv_io.hpp"
+#include "scene/scene_builder.hpp"
 
 namespace usv::server {
-namespace {
-
-constexpr std::size_t kRingCapacity = 4096;  // 4 s at 1x and dt = 1 ms; 80 ms at 50x
-constexpr double kResyncLag_s = 0.2;         // behind more than this: drop the backlog
-constexpr double kMinTimeScale = 0.1, kMaxTimeScale = 50.0;
-
-}  // namespace
 
 const char* status_name(SessionStatus s) {
   switch (s) {
@@ -25,16 +17,12 @@ const char* status_name(SessionStatus s) {
   return "unknown";
 }
 
-StreamRow stream_row(const Sample& s) {
-  return {s.t, s.psi, s.r, s.psi_d, s.r_d, s.q_psi, s.q_r, s.alpha, s.tau, s.q_tau, s.u,
-          s.tau_bar, s.sigma_hat, s.f, s.omega};
-}
-
-void SampleRing::push(long long k, const StreamRow& row) {
-  if (count_ > 0 && k != last_k_ + 1) count_ = 0;  // a gap (reset): start over
-  rows_[static_cast<std::size_t>(k) % rows_.size()] = row;
-  last_k_ = k;
-  count_ = std::min(count_ + 1, rows_.size());
+std::optional<Action> parse_action(const std::string& text) {
+  if (text == "pause") return Action::kPause;
+  if (text == "resume") return Action::kResume;
+  if (text == "reset") return Action::kReset;
+  if (text == "step") return Action::kStep;
+  return std::nullopt;
 }
 
 std::string random_hex(std::size_t bytes) {
@@ -43,7 +31,7 @@ std::string random_hex(std::size_t bytes) {
   std::string out;
   for (std::size_t i = 0; i < bytes; i += 4) {
     const unsigned v = rd();
-    for (int b = 0; b < 4 && i + b < bytes; ++b) {
+    for (std::size_t b = 0; b < 4 && i + b < bytes; ++b) {
       const unsigned byte = (v >> (8 * b)) & 0xffu;
       out += kHex[byte >> 4];
       out += kHex[byte & 0xf];
@@ -52,7 +40,8 @@ std::string random_hex(std::size_t bytes) {
   return out;
 }
 
-Session::Session(std::string id, std::string token, std::string label, const Params& params)
+Session::Session(std::string id, std::string token, std::string label, const Params& params,
+                 Clock::time_point now)
     : id_(std::move(id)),
       token_(std::move(token)),
       label_(std::move(label)),
@@ -60,9 +49,9 @@ Session::Session(std::string id, std::string token, std::string label, const Par
       requested_(params),
       sim_(std::make_unique<Simulation>(params)),
       ring_(kRingCapacity),
-      last_used_(Clock::now()) {
+      last_used_(now) {
   record_latest();
-  reanchor(Clock::now());
+  reanchor(now);
 }
 
 bool Session::token_matches(const std::string& token) const {
@@ -81,19 +70,24 @@ void Session::reanchor(Clock::time_point now) {
 
 void Session::record_latest() { ring_.push(sim_->sample().k, stream_row(sim_->sample())); }
 
+void Session::changed() {
+  ++change_version_;
+  cv_.notify_all();
+}
+
 void Session::advance(Clock::time_point now, long long max_steps) {
   std::lock_guard lock(m_);
   if (status_ != SessionStatus::kRunning) return;
   const double dt = sim_->params().dt;
   const double elapsed_s = std::chrono::duration<double>(now - anchor_wall_).count();
-  const long long target_k = anchor_k_ + static_cast<long long>(elapsed_s * time_scale_ / dt);
-  long long budget = std::min(target_k - sim_->sample().k, max_steps);
-  for (; budget > 0; --budget) {
+  // A sample is due once its time has come; the millionth of a sample keeps
+  // float rounding (1.0 / 0.001 = 999.99...) from holding it back a tick.
+  const long long target_k = anchor_k_ + static_cast<long long>(elapsed_s * time_scale_ / dt + 1e-6);
+  for (long long budget = std::min(target_k - sim_->sample().k, max_steps); budget > 0; --budget) {
     sim_->step();
     if (sim_->status() == RunStatus::kDiverged) {
       status_ = SessionStatus::kDiverged;
-      ++change_version_;
-      cv_.notify_all();
+      changed();
       return;
     }
     record_latest();
@@ -105,150 +99,112 @@ void Session::advance(Clock::time_point now, long long max_steps) {
   }
 }
 
-std::vector<ParamError> Session::patch_params(const json& change, json& answer) {
+std::vector<ParamError> Session::patch_params(const std::function<std::vector<ParamError>(Params&)>& edit) {
   std::lock_guard lock(m_);
   Params next = requested_;
-  std::vector<ParamError> errors = io::apply_json(change, next);
+  std::vector<ParamError> errors = edit(next);
   if (!errors.empty()) return errors;
   requested_ = next;
   sim_->apply_live(requested_);  // between two steps: the pacer holds this lock while stepping
   ++params_version_;
-  ++change_version_;
-  cv_.notify_all();
-  answer = state_json_locked();
+  changed();
   return {};
 }
 
-ControlResult Session::control(const std::string& action, std::optional<double> time_scale,
-                               json& answer) {
+ControlResult Session::control(Action action, std::optional<double> time_scale, Clock::time_point now) {
   std::lock_guard lock(m_);
-  const auto now = Clock::now();
-  if (time_scale) {
-    if (!std::isfinite(*time_scale) || *time_scale < kMinTimeScale || *time_scale > kMaxTimeScale) {
-      return {400, "time_scale must be a number from 0.1 to 50.", "time_scale"};
-    }
-  }
-  if (!action.empty() && action != "pause" && action != "resume" && action != "reset" &&
-      action != "step") {
-    return {400, "action must be one of pause, resume, reset, step.", "action"};
+  if (time_scale && (!std::isfinite(*time_scale) || *time_scale < kMinTimeScale || *time_scale > kMaxTimeScale)) {
+    return {400, "time_scale must be a number from 0.1 to 50.", "time_scale"};
   }
   if (time_scale) {
     time_scale_ = *time_scale;
     reanchor(now);
   }
-  if (action == "pause" && status_ == SessionStatus::kRunning) {
-    status_ = SessionStatus::kPaused;
-  } else if (action == "resume" && status_ == SessionStatus::kPaused) {
-    status_ = SessionStatus::kRunning;
-    reanchor(now);
-  } else if (action == "reset") {
-    const bool pending = io::params_to_json(requested_) != io::params_to_json(sim_->params());
-    sim_ = std::make_unique<Simulation>(requested_);
-    if (pending) ++params_version_;
-    ring_.clear();
-    record_latest();
-    status_ = SessionStatus::kRunning;
-    resyncs_ = 0;
-    reanchor(now);
-  } else if (action == "step" && status_ != SessionStatus::kDiverged) {
-    status_ = SessionStatus::kPaused;
-    sim_->step();
-    if (sim_->status() == RunStatus::kDiverged) {
-      status_ = SessionStatus::kDiverged;
-    } else {
+  switch (action) {
+    case Action::kNone: break;
+    case Action::kPause:
+      if (status_ == SessionStatus::kRunning) status_ = SessionStatus::kPaused;
+      break;
+    case Action::kResume:
+      if (status_ == SessionStatus::kPaused) {
+        status_ = SessionStatus::kRunning;
+        reanchor(now);
+      }
+      break;
+    case Action::kReset: {
+      const bool pending = requested_ != sim_->params();
+      sim_ = std::make_unique<Simulation>(requested_);
+      if (pending) ++params_version_;
+      ring_.clear();
       record_latest();
+      status_ = SessionStatus::kRunning;
+      resyncs_ = 0;
+      reanchor(now);
+      break;
     }
+    case Action::kStep:
+      if (status_ == SessionStatus::kDiverged) break;
+      status_ = SessionStatus::kPaused;
+      sim_->step();
+      if (sim_->status() == RunStatus::kDiverged) {
+        status_ = SessionStatus::kDiverged;
+      } else {
+        record_latest();
+      }
+      break;
   }
-  ++change_version_;
-  cv_.notify_all();
-  answer = state_json_locked();
+  changed();
   return {};
 }
 
-json Session::status_json_locked() const {
-  json j = {{"id", id_},
-            {"label", label_},
-            {"status", status_name(status_)},
-            {"params_version", params_version_},
-            {"time_scale", time_scale_},
-            {"t", sim_->sample().t}};
-  if (status_ == SessionStatus::kDiverged) j["reason"] = sim_->divergence_reason();
-  return j;
-}
-
-json Session::state_json_locked() const {
-  json pending = json::object();
-  const json in_force = io::params_to_json(sim_->params()), wanted = io::params_to_json(requested_);
-  for (const auto& [key, value] : wanted.items()) {
-    if (in_force[key] != value) pending[key] = value;
-  }
-  json j = status_json_locked();
-  j["params"] = in_force;
-  j["pending_on_reset"] = pending;
-  return j;
-}
-
-json Session::summary() const {
+SessionView Session::view() const {
   std::lock_guard lock(m_);
-  const auto created_s =
-      std::chrono::duration_cast<std::chrono::seconds>(created_.time_since_epoch()).count();
-  json j = {{"id", id_},
-            {"label", label_},
-            {"created", created_s},
-            {"status", status_name(status_)},
-            {"params", io::params_to_json(sim_->params())},
-            {"t", sim_->sample().t}};
-  return j;
+  SessionView v;
+  v.id = id_;
+  v.label = label_;
+  v.created = created_;
+  v.status = status_;
+  if (status_ == SessionStatus::kDiverged) v.reason = sim_->divergence_reason();
+  v.params_version = params_version_;
+  v.time_scale = time_scale_;
+  v.in_force = sim_->params();
+  v.requested = requested_;
+  v.sample = sim_->sample();
+  v.metrics = sim_->metrics();
+  v.lag_s = lag_s_;
+  v.resyncs = resyncs_;
+  return v;
 }
 
-json Session::detail() const {
+StreamBatch Session::stream_batch(long long after_k, std::size_t max_rows) const {
   std::lock_guard lock(m_);
-  json j = state_json_locked();
-  json sample = json::object();
-  const Sample& s = sim_->sample();
-  for (const auto& f : io::sample_fields()) sample[std::string(f.name)] = s.*f.member;
-  sample["k"] = s.k;
-  j["sample"] = sample;
-  j["metrics"] = io::metrics_to_json(sim_->metrics());
-  j["lag_s"] = lag_s_;
-  j["resyncs"] = resyncs_;
-  j["created"] = std::chrono::duration_cast<std::chrono::seconds>(created_.time_since_epoch()).count();
-  return j;
-}
-
-StreamEvent Session::stream_event(long long after_k, std::size_t max_rows) const {
-  std::lock_guard lock(m_);
-  StreamEvent ev;
+  StreamBatch b;
+  b.status = status_;
+  if (status_ == SessionStatus::kDiverged) b.reason = sim_->divergence_reason();
+  b.params_version = params_version_;
+  b.time_scale = time_scale_;
+  b.t = sim_->sample().t;
+  b.metrics = sim_->metrics();
+  b.lag_s = lag_s_;
+  b.resyncs = resyncs_;
   const long long first = std::max(after_k + 1, ring_.first_k());
   const long long last = ring_.last_k();
-  const long long skipped = ring_.first_k() > after_k + 1 && after_k >= 0 ? ring_.first_k() - after_k - 1 : 0;
+  b.skipped = ring_.first_k() > after_k + 1 && after_k >= 0 ? ring_.first_k() - after_k - 1 : 0;
   // Newest first, evenly spaced, then back to time order.
-  std::vector<long long> ks;
   if (last >= first && max_rows > 0) {
     const long long n = last - first + 1;
-    const long long stride =
-        std::max<long long>(1, (n + static_cast<long long>(max_rows) - 1) / static_cast<long long>(max_rows));
-    for (long long k = last; k >= first && ks.size() < max_rows; k -= stride) ks.push_back(k);
-    std::reverse(ks.begin(), ks.end());
+    const long long rows = static_cast<long long>(max_rows);
+    const long long stride = std::max<long long>(1, (n + rows - 1) / rows);
+    for (long long k = last; k >= first && b.ks.size() < max_rows; k -= stride) b.ks.push_back(k);
+    std::reverse(b.ks.begin(), b.ks.end());
+    b.rows.reserve(b.ks.size());
+    for (long long k : b.ks) b.rows.push_back(ring_.at(k));
   }
-  json samples = json::object();
-  samples["k"] = ks;
-  for (std::size_t c = 0; c < kStreamFields.size(); ++c) {
-    json col = json::array();
-    for (long long k : ks) col.push_back(ring_.at(k)[c]);
-    samples[kStreamFields[c]] = std::move(col);
-  }
-  ev.body = status_json_locked();
-  ev.body["samples"] = std::move(samples);
-  ev.body["metrics"] = io::metrics_to_json(sim_->metrics());
-  ev.body["lag_s"] = lag_s_;
-  ev.body["resyncs"] = resyncs_;
-  if (skipped > 0) ev.body["skipped"] = skipped;
   // Nothing new means the client is at the newest sample, or ahead of it after
   // a reset: either way its cursor becomes the newest sample.
-  ev.last_k = ks.empty() ? last : ks.back();
-  ev.changed = !ks.empty();
-  return ev;
+  b.last_k = b.ks.empty() ? last : b.ks.back();
+  b.changed = !b.ks.empty();
+  return b;
 }
 
 bool Session::wait_change(std::uint64_t seen_version, Clock::time_point deadline) const {
@@ -261,28 +217,16 @@ std::uint64_t Session::change_version() const {
   return change_version_;
 }
 
-Sample Session::latest_sample() const {
+Session::FrameState Session::frame_state() const {
   std::lock_guard lock(m_);
-  return sim_->sample();
-}
-
-Params Session::params_in_force() const {
-  std::lock_guard lock(m_);
-  return sim_->params();
-}
-
-std::vector<double> Session::trail(double spacing_s, std::size_t count) const {
-  std::lock_guard lock(m_);
-  std::vector<double> out;
-  if (ring_.empty()) return out;
-  static constexpr std::size_t kPsiColumn = stream_column("psi");
-  static_assert(kPsiColumn < kStreamFields.size());
-  const long long step = std::max<long long>(1, std::llround(spacing_s / sim_->params().dt));
-  for (long long k = ring_.last_k(); k >= ring_.first_k() && out.size() < count; k -= step) {
-    out.push_back(ring_.at(k)[kPsiColumn]);
+  FrameState f{sim_->sample(), sim_->params(), {}};
+  if (ring_.empty()) return f;
+  static constexpr std::size_t kPsi = stream_column("psi");
+  static_assert(kPsi < kStreamColumnCount);
+  for (long long k : scene::trail_samples(ring_.first_k(), ring_.last_k(), sim_->params().dt)) {
+    f.trail_psi.push_back(ring_.at(k)[kPsi]);
   }
-  std::reverse(out.begin(), out.end());
-  return out;
+  return f;
 }
 
 void Session::touch(Clock::time_point now) {
@@ -293,106 +237,6 @@ void Session::touch(Clock::time_point now) {
 Clock::time_point Session::last_used() const {
   std::lock_guard lock(m_);
   return last_used_;
-}
-
-SessionManager::SessionManager(ManagerOptions options)
-    : options_(options), pacer_([this] { run(); }) {}
-
-SessionManager::~SessionManager() { stop(); }
-
-void SessionManager::stop() {
-  if (stopping_.exchange(true)) return;
-  if (pacer_.joinable()) pacer_.join();
-  for (const auto& s : list()) s->wake_all();
-}
-
-std::shared_ptr<Session> SessionManager::create(const Params& params, const std::string& label) {
-  std::lock_guard lock(m_);
-  if (sessions_.size() >= options_.max_sessions) return nullptr;
-  std::string id;
-  do {
-    id = random_hex(8);
-  } while (sessions_.count(id) != 0);
-  auto s = std::make_shared<Session>(id, random_hex(32), label, params);
-  sessions_[id] = s;
-  return s;
-}
-
-std::shared_ptr<Session> SessionManager::find(const std::string& id) const {
-  std::lock_guard lock(m_);
-  auto it = sessions_.find(id);
-  return it == sessions_.end() ? nullptr : it->second;
-}
-
-bool SessionManager::remove(const std::string& id) {
-  std::shared_ptr<Session> s;
-  {
-    std::lock_guard lock(m_);
-    auto it = sessions_.find(id);
-    if (it == sessions_.end()) return false;
-    s = it->second;
-    sessions_.erase(it);
-  }
-  s->wake_all();
-  return true;
-}
-
-std::vector<std::shared_ptr<Session>> SessionManager::list() const {
-  std::lock_guard lock(m_);
-  std::vector<std::shared_ptr<Session>> out;
-  for (const auto& [id, s] : sessions_) out.push_back(s);
-  return out;
-}
-
-std::size_t SessionManager::size() const {
-  std::lock_guard lock(m_);
-  return sessions_.size();
-}
-
-void SessionManager::stream_opened(Session& s) {
-  std::lock_guard lock(m_);
-  ++s.streams_open();
-}
-
-void SessionManager::stream_closed(Session& s) {
-  {
-    std::lock_guard lock(m_);
-    --s.streams_open();
-  }
-  s.touch(Clock::now());
-}
-
-void SessionManager::reclaim_idle(Clock::time_point now) {
-  std::vector<std::shared_ptr<Session>> gone;
-  {
-    std::lock_guard lock(m_);
-    for (auto it = sessions_.begin(); it != sessions_.end();) {
-      Session& s = *it->second;
-      if (s.streams_open() == 0 && now - s.last_used() > options_.idle_timeout) {
-        gone.push_back(it->second);
-        it = sessions_.erase(it);
-      } else {
-        ++it;
-      }
-    }
-  }
-  for (auto& s : gone) s->wake_all();
-}
-
-void SessionManager::run() {
-  auto next = Clock::now();
-  auto next_reclaim = next + std::chrono::seconds(1);
-  while (!stopping_.load()) {
-    next += options_.tick;
-    const auto now = Clock::now();
-    if (next < now) next = now;  // never try to catch up on missed ticks
-    for (const auto& s : list()) s->advance(now, options_.max_steps_per_tick);
-    if (now >= next_reclaim) {
-      reclaim_idle(now);
-      next_reclaim = now + std::chrono::seconds(1);
-    }
-    std::this_thread::sleep_until(next);
-  }
 }
 
 }  // namespace usv::server

@@ -1,70 +1,67 @@
-// Live sessions: one Simulation each, advanced in real time by a pacer thread,
-// with a ring of recent samples that stream clients read at their own pace.
-// No HTTP here; server/http_server.cpp composes this with cpp-httplib.
+// One live session: a Simulation advanced to where a clock says it should be,
+// its pause/step/reset state machine, live parameter changes applied between
+// two steps, and a ring of recent samples that stream clients read at their
+// own pace. Every method that depends on time takes the time: the caller (the
+// pacer thread, an HTTP handler, or a test) supplies the clock.
 #pragma once
 
-#include <array>
-#include <atomic>
 #include <chrono>
 #include <condition_variable>
-#include <map>
+#include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <string_view>
-#include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "server/sample_ring.hpp"
 #include "sim/simulation.hpp"
 
 namespace usv::server {
 
 using Clock = std::chrono::steady_clock;
-using nlohmann::json;
 
 enum class SessionStatus { kRunning, kPaused, kDiverged };
 const char* status_name(SessionStatus s);
 
-// The sample columns a stream carries, in order.
-inline constexpr std::array<const char*, 15> kStreamFields = {
-    "t", "psi", "r", "psi_d", "r_d", "q_psi", "q_r", "alpha", "tau", "q_tau", "u", "tau_bar",
-    "sigma_hat", "f", "omega"};
-using StreamRow = std::array<double, kStreamFields.size()>;
-// The index of a column in a StreamRow.
-constexpr std::size_t stream_column(std::string_view name) {
-  std::size_t i = 0;
-  while (i < kStreamFields.size() && name != kStreamFields[i]) ++i;
-  return i;
-}
-StreamRow stream_row(const Sample& s);
+// The time-scale range a session accepts (sim seconds per wall second).
+inline constexpr double kMinTimeScale = 0.1, kMaxTimeScale = 50.0, kDefaultTimeScale = 1.0;
+// Samples a session keeps for its streams: 4 s at 1x and dt = 1 ms; 80 ms at 50x.
+inline constexpr std::size_t kRingCapacity = 4096;
+// Behind real time by more than this, a session drops the backlog (resyncs).
+inline constexpr double kResyncLag_s = 0.2;
 
-// A fixed-capacity ring of the latest rows, indexed by sample number k.
-class SampleRing {
- public:
-  explicit SampleRing(std::size_t capacity) : rows_(capacity) {}
-  void push(long long k, const StreamRow& row);
-  void clear() { count_ = 0; }
-  // Oldest and newest k held; empty() when nothing is.
-  bool empty() const { return count_ == 0; }
-  long long first_k() const { return last_k_ - static_cast<long long>(count_) + 1; }
-  long long last_k() const { return last_k_; }
-  const StreamRow& at(long long k) const { return rows_[static_cast<std::size_t>(k) % rows_.size()]; }
-  std::size_t capacity() const { return rows_.size(); }
-
- private:
-  std::vector<StreamRow> rows_;
-  std::size_t count_ = 0;
-  long long last_k_ = -1;
+// A consistent copy of a session's state, taken under its lock.
+struct SessionView {
+  std::string id, label;
+  std::chrono::system_clock::time_point created;
+  SessionStatus status = SessionStatus::kRunning;
+  std::string reason;  // why it diverged
+  std::uint64_t params_version = 0;
+  double time_scale = kDefaultTimeScale;
+  Params in_force, requested;  // requested includes on-reset values not yet in force
+  Sample sample;
+  Metrics metrics;
+  double lag_s = 0;
+  long long resyncs = 0;
 };
 
-// What a stream client sends in one event.
-struct StreamEvent {
-  json body;           // the JSON object to send
-  long long last_k;    // the newest sample included
-  bool changed;        // false: nothing new since the client's cursor (heartbeat)
+// The rows a stream client gets next, with the state they belong to.
+struct StreamBatch {
+  SessionStatus status = SessionStatus::kRunning;
+  std::string reason;
+  std::uint64_t params_version = 0;
+  double time_scale = kDefaultTimeScale;
+  double t = 0;
+  Metrics metrics;
+  double lag_s = 0;
+  long long resyncs = 0;
+  std::vector<long long> ks;     // sample numbers, oldest first
+  std::vector<StreamRow> rows;   // their streamed columns
+  long long skipped = 0;         // samples after the cursor the ring no longer held
+  long long last_k = -1;         // the client's new cursor
+  bool changed = false;          // false: nothing new since the cursor (heartbeat)
 };
 
 struct ControlResult {
@@ -73,41 +70,46 @@ struct ControlResult {
   std::string key;  // the field at fault, with an error
 };
 
+enum class Action { kNone, kPause, kResume, kReset, kStep };
+// The action named `text` ("pause", "resume", "reset", "step"), if it is one.
+std::optional<Action> parse_action(const std::string& text);
+
 class Session {
  public:
-  Session(std::string id, std::string token, std::string label, const Params& params);
+  Session(std::string id, std::string token, std::string label, const Params& params, Clock::time_point now);
 
   const std::string& id() const { return id_; }
-  const std::string& label() const { return label_; }
   bool token_matches(const std::string& token) const;
   const std::string& token() const { return token_; }  // for the creator's answer only
-  std::chrono::system_clock::time_point created() const { return created_; }
 
-  // Pacer: advances to where wall-clock time says the run should be, at most
-  // `max_steps` steps; resyncs instead of bursting when it falls behind.
+  // Advances to where the clock says the run should be, at most `max_steps`
+  // steps; resyncs instead of bursting when it falls more than kResyncLag_s behind.
   void advance(Clock::time_point now, long long max_steps);
 
-  // Validated partial change (a JSON object). On success answers the params
-  // in force, the on-reset keys still pending, and the new params version.
-  std::vector<ParamError> patch_params(const json& change, json& answer);
-  ControlResult control(const std::string& action, std::optional<double> time_scale, json& answer);
+  // Applies `edit` to a copy of the requested parameters; when it reports no
+  // problem the copy becomes the request: live keys apply between two steps,
+  // the others on reset. On a problem nothing changes.
+  std::vector<ParamError> patch_params(const std::function<std::vector<ParamError>(Params&)>& edit);
+  ControlResult control(Action action, std::optional<double> time_scale, Clock::time_point now);
 
-  json summary() const;  // for GET /api/sessions
-  json detail() const;   // for GET /api/sessions/{id}
-  // The event for a client whose cursor is `after_k` and that wants at most
-  // `max_rows` rows (decimated evenly, always ending with the newest).
-  StreamEvent stream_event(long long after_k, std::size_t max_rows) const;
+  SessionView view() const;
+  // The rows after `after_k`, at most `max_rows` (decimated evenly, always
+  // ending with the newest).
+  StreamBatch stream_batch(long long after_k, std::size_t max_rows) const;
 
   // Blocks until the session changes or `deadline`; true if it changed.
   bool wait_change(std::uint64_t seen_version, Clock::time_point deadline) const;
   std::uint64_t change_version() const;
   void wake_all() const { cv_.notify_all(); }
 
-  // The current state, for the frame renderer.
-  Sample latest_sample() const;
-  Params params_in_force() const;
-  // Headings every `spacing_s` of sim time back from now, oldest first, at most `count`.
-  std::vector<double> trail(double spacing_s, std::size_t count) const;
+  // The current sample, the parameters in force and the trail's headings
+  // (scene/scene_builder.hpp), for a frame.
+  struct FrameState {
+    Sample sample;
+    Params params;
+    std::vector<double> trail_psi;
+  };
+  FrameState frame_state() const;
 
   void touch(Clock::time_point now);  // a client used the session
   Clock::time_point last_used() const;
@@ -116,18 +118,17 @@ class Session {
  private:
   void reanchor(Clock::time_point now);
   void record_latest();
-  json status_json_locked() const;  // what every stream event starts from
-  json state_json_locked() const;   // status plus params in force and pending
+  void changed();  // bumps the change version and wakes the streams
 
   const std::string id_, token_, label_;
   const std::chrono::system_clock::time_point created_;
 
   mutable std::mutex m_;
   mutable std::condition_variable cv_;
-  Params requested_;            // includes on-reset values not yet in force
+  Params requested_;
   std::unique_ptr<Simulation> sim_;
   SessionStatus status_ = SessionStatus::kRunning;
-  double time_scale_ = 1.0;
+  double time_scale_ = kDefaultTimeScale;
   std::uint64_t params_version_ = 1;
   std::uint64_t change_version_ = 0;  // bumps on any change a stream should notice
   SampleRing ring_;
@@ -137,45 +138,6 @@ class Session {
   double lag_s_ = 0;
   Clock::time_point last_used_;
   int streams_open_ = 0;
-};
-
-struct ManagerOptions {
-  std::size_t max_sessions = 256;
-  std::chrono::seconds idle_timeout{300};
-  std::chrono::milliseconds tick{4};
-  long long max_steps_per_tick = 200000;
-};
-
-// Owns the sessions and the pacer thread.
-class SessionManager {
- public:
-  explicit SessionManager(ManagerOptions options);
-  ~SessionManager();
-  SessionManager(const SessionManager&) = delete;
-  SessionManager& operator=(const SessionManager&) = delete;
-
-  // nullptr when max_sessions are open.
-  std::shared_ptr<Session> create(const Params& params, const std::string& label);
-  std::shared_ptr<Session> find(const std::string& id) const;
-  bool remove(const std::string& id);
-  std::vector<std::shared_ptr<Session>> list() const;
-  std::size_t size() const;
-
-  // Stream accounting, for the stream cap and idle reclaim.
-  void stream_opened(Session& s);
-  void stream_closed(Session& s);
-
-  void stop();  // stops the pacer and wakes every waiting stream
-
- private:
-  void run();
-  void reclaim_idle(Clock::time_point now);
-
-  const ManagerOptions options_;
-  mutable std::mutex m_;
-  std::map<std::string, std::shared_ptr<Session>> sessions_;
-  std::atomic<bool> stopping_{false};
-  std::thread pacer_;
 };
 
 // 128 random bits or more, hex-encoded, from the OS's generator.

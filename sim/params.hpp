@@ -47,6 +47,8 @@ struct Params {
   double rudder_limit = 0.0;       // |u| <= this, deg; 0 = off
   double rudder_rate_limit = 0.0;  // |du/dt| <= this, deg/s; 0 = off
   EsoInput eso_input = EsoInput::kTau;
+
+  bool operator==(const Params&) const = default;
 };
 
 enum class ParamType { kReal, kChoice };

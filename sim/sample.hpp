@@ -1,10 +1,17 @@
-// The record of one sample of the loop, as every consumer sees it.
+// The record of one sample of the loop, as every consumer sees it, and the
+// one table of its columns (name, unit, label, description) that the CSV
+// header, the stream's columns, GET /api/schema and the dashboard's legends
+// are all built from.
 #pragma once
+
+#include <array>
+#include <span>
+#include <string_view>
 
 namespace usv {
 
 // Everything known at sample k: the state at t_k before the step and the
-// controller values computed at t_k.
+// controller values computed at t_k. Equation numbers: docs/MODEL.md.
 struct Sample {
   long long k = 0;
   double t = 0;
@@ -26,5 +33,74 @@ struct Sample {
   double f = 0;                   // true f = a1 r + a2 r^3 + omega
   double f_dot = 0;               // df/dt at t_k along the trajectory
 };
+
+// One recorded column of a Sample. `streamed` columns also go to the live
+// stream (the others are in the CSV and the session detail only).
+struct SampleColumn {
+  std::string_view name;         // CSV header, stream key
+  std::string_view unit;
+  std::string_view label;        // the symbol a plot legend shows
+  std::string_view description;
+  double Sample::*member;
+  bool streamed;
+};
+
+inline constexpr bool kStreamed = true;
+inline constexpr bool kCsvOnly = false;
+
+// The columns in CSV order (the sample number k is always column zero of a
+// stream and is not listed: it is a whole number).
+inline constexpr std::array kSampleColumns = {
+    SampleColumn{"t", "s", "t", "sim time t_k = k dt", &Sample::t, kStreamed},
+    SampleColumn{"psi", "deg", "ψ", "heading", &Sample::psi, kStreamed},
+    SampleColumn{"r", "deg/s", "r", "yaw rate", &Sample::r, kStreamed},
+    SampleColumn{"psi_d", "deg", "ψd", "desired heading x1d", &Sample::psi_d, kStreamed},
+    SampleColumn{"r_d", "deg/s", "rd", "desired yaw rate x1d'", &Sample::r_d, kStreamed},
+    SampleColumn{"q_psi", "deg", "Q(ψ)", "quantized heading (eq. 3)", &Sample::q_psi, kStreamed},
+    SampleColumn{"q_r", "deg/s", "Q(r)", "quantized yaw rate (eq. 3)", &Sample::q_r, kStreamed},
+    SampleColumn{"eta1", "deg", "η1", "heading error Q(psi) - x1d (eq. 13)", &Sample::eta1, kCsvOnly},
+    SampleColumn{"xbar2", "deg/s", "x̄2", "virtual control -c1 eta1 + x1d' (eq. 15)", &Sample::xbar2,
+                 kCsvOnly},
+    SampleColumn{"alpha", "deg/s", "α", "DSC filter output (eq. 16)", &Sample::alpha, kStreamed},
+    SampleColumn{"alpha_dot", "deg/s^2", "α̇", "filter rate (xbar2 - alpha)/varsigma (eq. 16)",
+                 &Sample::alpha_dot, kCsvOnly},
+    SampleColumn{"eta2", "deg/s", "η2", "yaw-rate error Q(r) - alpha (eq. 14)", &Sample::eta2, kCsvOnly},
+    SampleColumn{"z1", "deg", "z1", "ESO estimate of the heading (eq. 17)", &Sample::z1, kCsvOnly},
+    SampleColumn{"z2", "deg/s", "z2", "ESO estimate of the yaw rate (eq. 17)", &Sample::z2, kCsvOnly},
+    SampleColumn{"sigma_hat", "deg/s^2", "σ̂", "ESO estimate z3 of f (eq. 17)", &Sample::sigma_hat,
+                 kStreamed},
+    SampleColumn{"tau", "deg", "τ", "rudder command of the control law (eq. 18)", &Sample::tau, kStreamed},
+    SampleColumn{"q_tau", "deg", "Q(τ)", "quantized rudder command (eq. 3)", &Sample::q_tau, kStreamed},
+    SampleColumn{"u", "deg", "u", "rudder applied: Q(tau) after the actuator's limits", &Sample::u,
+                 kStreamed},
+    SampleColumn{"tau_bar", "deg", "τ̄", "command of the unquantized design on the true states (eq. 12)",
+                 &Sample::tau_bar, kStreamed},
+    SampleColumn{"sigma_hat_bar", "deg/s^2", "σ̄̂", "ESO estimate of f in the unquantized design (eq. 11)",
+                 &Sample::sigma_hat_bar, kCsvOnly},
+    SampleColumn{"omega", "deg/s^2", "ω", "disturbance omega(t_k)", &Sample::omega, kStreamed},
+    SampleColumn{"f", "deg/s^2", "f", "true f = a1 r + a2 r^3 + omega (eq. 2)", &Sample::f, kStreamed},
+};
+
+// The streamed columns, in table order.
+inline constexpr std::size_t kStreamColumnCount = [] {
+  std::size_t n = 0;
+  for (const SampleColumn& c : kSampleColumns) n += c.streamed ? 1 : 0;
+  return n;
+}();
+inline constexpr std::array<SampleColumn, kStreamColumnCount> kStreamColumns = [] {
+  std::array<SampleColumn, kStreamColumnCount> out{};
+  std::size_t i = 0;
+  for (const SampleColumn& c : kSampleColumns) {
+    if (c.streamed) out[i++] = c;
+  }
+  return out;
+}();
+
+// The index of a streamed column by name (kStreamColumnCount if none).
+constexpr std::size_t stream_column(std::string_view name) {
+  std::size_t i = 0;
+  while (i < kStreamColumns.size() && kStreamColumns[i].name != name) ++i;
+  return i;
+}
 
 }  // namespace usv

@@ -5,15 +5,23 @@ add_executable(sim_tests sim/blocks_test.cpp sim/simulation_test.cpp sim/params_
 target_link_libraries(sim_tests PRIVATE usv_sim GTest::gtest_main usv_options)
 gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
-add_executable(io_tests tools/usv_io_test.cpp)
+add_executable(io_tests io/io_test.cpp)
 target_link_libraries(io_tests PRIVATE usv_io GTest::gtest_main usv_options)
 gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
+add_executable(scene_tests scene/scene_builder_test.cpp)
+target_link_libraries(scene_tests PRIVATE usv_scene GTest::gtest_main usv_options)
+gtest_discover_tests(scene_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+add_executable(cli_tests apps/cli_flags_test.cpp)
+target_link_libraries(cli_tests PRIVATE usv_cli GTest::gtest_main usv_options)
+gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
 # The CLI as a user runs it: exit codes, files written or not.
-add_test(NAME cli.usv_sim COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_test.sh $<TARGET_FILE:usv-sim>)
+add_test(NAME cli.usv_sim COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.sh $<TARGET_FILE:usv-sim>)
 set_tests_properties(cli.usv_sim PROPERTIES LABELS unit)
 
-add_executable(server_tests server/http_server_test.cpp)
+add_executable(server_tests server/http_server_test.cpp server/pacer_test.cpp)
 target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB GTest::gtest_main usv_options)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
 
@@ -25,6 +33,10 @@ add_test(NAME load.short COMMAND usv-load --server $<TARGET_FILE:usv-server>
 set_tests_properties(load.short PROPERTIES LABELS load TIMEOUT 120)
 
 # render tests link only the render library and GoogleTest.
+add_executable(picture_tests render/picture_test.cpp)
+target_link_libraries(picture_tests PRIVATE usv_picture GTest::gtest_main usv_options)
+gtest_discover_tests(picture_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
 add_executable(render_tests render/render_test.cpp)
 target_link_libraries(render_tests PRIVATE usv_render GTest::gtest_main usv_options)
 target_compile_definitions(render_tests PRIVATE USV_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "render/compare.hpp"
+#include "render/picture.hpp"
 #include "render/png.hpp"
 #include "render/renderer.hpp"
 
@@ -216,8 +217,8 @@ TEST(TilesTest, OutsideTheTouchedTilesAFrameIsBackground) {
   const auto runs = touched_tiles(scene_triangles(s, 640, 480), 640, 480, 16);
   ASSERT_FALSE(runs.empty());
   const std::uint8_t* bg = pixel(img, 0, 0);
-  EXPECT_TRUE(near_color(bg, std::lround(kBackground[0] * 255), std::lround(kBackground[1] * 255),
-                         std::lround(kBackground[2] * 255), 1));
+  EXPECT_TRUE(near_color(bg, std::lround(ship_picture().background.r * 255), std::lround(ship_picture().background.g * 255),
+                         std::lround(ship_picture().background.b * 255), 1));
   long outside = 0, differing_inside = 0;
   for (int y = 0; y < 480; ++y) {
     for (int x = 0; x < 640; ++x) {

@@ -9,6 +9,8 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "server/http_server.hpp"
 // httplib.h after everything that includes Eigen (its <resolv.h> defines _res).
 #include <httplib.h>

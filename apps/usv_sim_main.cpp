@@ -11,7 +11,8 @@
 #include <mutex>
 #include <thread>
 
-#include "tools/usv_io.hpp"
+#include "apps/cli.hpp"
+#include "io/io.hpp"
 
 namespace {
 
@@ -19,9 +20,10 @@ using usv::Params;
 using usv::ParamError;
 namespace io = usv::io;
 
-constexpr std::array<std::string_view, 5> kValueFlags = {"csv", "every", "summary", "sweep",
-                                                         "threads"};
-constexpr std::array<std::string_view, 0> kBoolFlags = {};
+namespace cli = usv::cli;
+
+constexpr std::array<cli::Flag, 5> kFlags = {
+    {{"csv", true}, {"every", true}, {"summary", true}, {"sweep", true}, {"threads", true}}};
 
 void print_help() {
   std::cout << "usage: usv-sim [--<key> <value> ...] [--config FILE.json] [--csv FILE|-]\n"
@@ -35,10 +37,10 @@ void print_help() {
                "  --sweep K=A:B:N   N runs with K from A to B inclusive; CSV summary rows to stdout\n"
                "  --threads N       sweep worker threads (default: all cores)\n\n"
                "Parameters (also accepted as keys of --config FILE.json):\n"
-            << io::params_help();
+            << cli::params_help();
 }
 
-int fail_usage(const std::vector<ParamError>& errors) { return io::report_usage_errors("usv-sim", errors); }
+int fail_usage(const std::vector<ParamError>& errors) { return cli::report_usage_errors("usv-sim", errors); }
 
 struct Sweep {
   const usv::ParamSpec* spec = nullptr;
@@ -66,7 +68,7 @@ std::optional<ParamError> parse_sweep(const std::string& text, Sweep& sw) {
   sw.start = sw.spec->get(probe);
   if (auto e = usv::set_param_from_text(probe, key, text.substr(c1 + 1, c2 - c1 - 1))) return e;
   sw.stop = sw.spec->get(probe);
-  if (!io::parse_whole(text.substr(c2 + 1), 1, 100000, sw.count)) {
+  if (!cli::parse_whole(text.substr(c2 + 1), 1, 100000, sw.count)) {
     return ParamError{"sweep", "--sweep: COUNT must be a whole number from 1 to 100000"};
   }
   return std::nullopt;
@@ -141,33 +143,33 @@ class Output {
 }  // namespace
 
 int main(int argc, char** argv) {
-  io::CliParse cli = io::parse_cli(argc, argv, kValueFlags, kBoolFlags);
-  if (cli.help) {
+  cli::Parsed args = cli::parse(argc, argv, kFlags);
+  if (args.help) {
     print_help();
     return 0;
   }
   std::string csv_path, summary_path, sweep_text;
   long long every = 1, threads = std::max(1u, std::thread::hardware_concurrency());
-  for (const auto& [name, value] : cli.other) {
+  for (const auto& [name, value] : args.other) {
     if (name == "csv") csv_path = value;
     if (name == "summary") summary_path = value;
     if (name == "sweep") sweep_text = value;
-    if (name == "every" && !io::parse_whole(value, 1, 1'000'000'000, every)) {
-      cli.errors.push_back({"every", "--every must be a whole number of at least 1"});
+    if (name == "every" && !cli::parse_whole(value, 1, 1'000'000'000, every)) {
+      args.errors.push_back({"every", "--every must be a whole number of at least 1"});
     }
-    if (name == "threads" && !io::parse_whole(value, 1, 256, threads)) {
-      cli.errors.push_back({"threads", "--threads must be a whole number from 1 to 256"});
+    if (name == "threads" && !cli::parse_whole(value, 1, 256, threads)) {
+      args.errors.push_back({"threads", "--threads must be a whole number from 1 to 256"});
     }
   }
   Sweep sweep;
   if (!sweep_text.empty()) {
-    if (auto e = parse_sweep(sweep_text, sweep)) cli.errors.push_back(*e);
+    if (auto e = parse_sweep(sweep_text, sweep)) args.errors.push_back(*e);
     if (!csv_path.empty() || !summary_path.empty()) {
-      cli.errors.push_back({"sweep", "--sweep writes its own CSV to stdout; drop --csv/--summary"});
+      args.errors.push_back({"sweep", "--sweep writes its own CSV to stdout; drop --csv/--summary"});
     }
   }
-  if (!cli.errors.empty()) return fail_usage(cli.errors);
-  if (!sweep_text.empty()) return run_sweep(cli.params, sweep, static_cast<unsigned>(threads));
+  if (!args.errors.empty()) return fail_usage(args.errors);
+  if (!sweep_text.empty()) return run_sweep(args.params, sweep, static_cast<unsigned>(threads));
 
   // Without an output flag, the summary goes to stdout.
   if (csv_path.empty() && summary_path.empty()) summary_path = "-";
@@ -182,12 +184,11 @@ int main(int argc, char** argv) {
     return fail_usage({{"summary", "cannot write --summary " + summary_path}});
   }
 
-  const auto fields = io::sample_fields();
   std::string buffer;
-  if (!csv_path.empty()) buffer = io::csv_header(fields);
-  const usv::RunResult result = usv::run(cli.params, [&](const usv::Sample& s) {
+  if (!csv_path.empty()) buffer = io::csv_header();
+  const usv::RunResult result = usv::run(args.params, [&](const usv::Sample& s) {
     if (csv_path.empty() || s.k % every != 0) return;
-    io::append_csv_row(buffer, s, fields);
+    io::append_csv_row(buffer, s);
     if (buffer.size() > (1u << 20)) {
       csv.stream().write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
       buffer.clear();
@@ -198,7 +199,7 @@ int main(int argc, char** argv) {
     csv.stream().flush();
   }
   if (!summary_path.empty()) {
-    summary.stream() << io::summary_to_json(cli.params, result).dump(2) << "\n";
+    summary.stream() << io::summary_to_json(args.params, result).dump(2) << "\n";
   }
   if (result.status == usv::RunStatus::kDiverged) {
     std::cerr << "usv-sim: the run diverged: " << result.divergence_reason << "\n";

@@ -11,8 +11,9 @@
 #include "render/compare.hpp"
 #include "render/png.hpp"
 #include "render/renderer.hpp"
-#include "tools/scene_adapter.hpp"
-#include "tools/usv_io.hpp"
+#include "apps/cli.hpp"
+#include "io/io.hpp"
+#include "scene/scene_builder.hpp"
 
 namespace {
 
@@ -20,16 +21,27 @@ namespace fs = std::filesystem;
 namespace io = usv::io;
 using usv::ParamError;
 
-constexpr std::array<std::string_view, 6> kValueFlags = {"at", "size", "out", "compare", "tolerance",
-                                                         "max-diff-pixels"};
-constexpr std::array<std::string_view, 1> kBoolFlags = {"update"};
+namespace cli = usv::cli;
+
+constexpr std::array<cli::Flag, 8> kFlags = {{{"at", true},
+                                              {"scene", true},
+                                              {"size", true},
+                                              {"out", true},
+                                              {"compare", true},
+                                              {"tolerance", true},
+                                              {"max-diff-pixels", true},
+                                              {"update", false}}};
 
 void print_help() {
   std::cout << "usage: usv-snapshot [--<key> <value> ...] [--config FILE.json] --at T1,T2,...\n"
                "                    [--size WxH] [--out DIR]\n"
+               "       usv-snapshot --scene SCENE.json [--size WxH] [--out DIR]\n"
                "                    [--compare GOLDEN_DIR [--tolerance N] [--max-diff-pixels M] [--update]]\n\n"
                "Renders the ship at each sim time T (the sample k = round(T/dt)) to DIR/t_T.png and\n"
                "writes DIR/manifest.json (parameters, times, renderer strings).\n"
+               "  --scene FILE        render one given state instead of a run, to DIR/scene.png: a JSON\n"
+               "                      object with psi, psi_d, rudder, rudder_command, rudder_limit, r (deg,\n"
+               "                      deg/s) and trail (headings, oldest first); missing keys are 0 (limit 35)\n"
                "  --size WxH          image size, 16..4096 a side (default 640x480)\n"
                "  --out DIR           where frames go (default snapshot-out)\n"
                "  --compare DIR       compare with DIR's golden frames: exit 0 if every frame matches,\n"
@@ -38,10 +50,10 @@ void print_help() {
                "  --max-diff-pixels M pixels allowed beyond the tolerance (default 0)\n"
                "  --update            with --compare: rewrite the golden set instead\n\n"
                "Parameters:\n"
-            << io::params_help();
+            << cli::params_help();
 }
 
-int fail_usage(const std::vector<ParamError>& errors) { return io::report_usage_errors("usv-snapshot", errors); }
+int fail_usage(const std::vector<ParamError>& errors) { return cli::report_usage_errors("usv-snapshot", errors); }
 
 bool write_file(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -61,16 +73,17 @@ std::string frame_name(double t) { return "t_" + usv::format_number(t) + ".png";
 }  // namespace
 
 int main(int argc, char** argv) {
-  io::CliParse cli = io::parse_cli(argc, argv, kValueFlags, kBoolFlags);
-  if (cli.help) {
+  cli::Parsed args = cli::parse(argc, argv, kFlags);
+  if (args.help) {
     print_help();
     return 0;
   }
   std::vector<double> times;
+  std::string scene_path;
   long long width = 640, height = 480, tolerance = 2, max_diff = 0;
   std::string out_dir = "snapshot-out", golden_dir;
   bool update = false;
-  for (const auto& [name, value] : cli.other) {
+  for (const auto& [name, value] : args.other) {
     if (name == "at") {
       std::size_t pos = 0;
       while (pos <= value.size()) {
@@ -78,36 +91,62 @@ int main(int argc, char** argv) {
         usv::Params probe;
         const std::string item = value.substr(pos, comma - pos);
         if (auto e = usv::set_param_from_text(probe, "duration", item)) {
-          cli.errors.push_back({"at", "--at takes sim times in seconds, like 0,5,50; '" + item + "' is not one"});
+          args.errors.push_back({"at", "--at takes sim times in seconds, like 0,5,50; '" + item + "' is not one"});
         } else if (probe.duration < 0 || !std::isfinite(probe.duration)) {
-          cli.errors.push_back({"at", "--at times must be finite and >= 0"});
+          args.errors.push_back({"at", "--at times must be finite and >= 0"});
         } else {
           times.push_back(probe.duration);
         }
         pos = comma + 1;
       }
+    } else if (name == "scene") {
+      scene_path = value;
     } else if (name == "size") {
       const auto x = value.find('x');
-      if (x == std::string::npos || !io::parse_whole(value.substr(0, x), 16, 4096, width) ||
-          !io::parse_whole(value.substr(x + 1), 16, 4096, height)) {
-        cli.errors.push_back({"size", "--size takes WxH with 16..4096 a side, like 640x480"});
+      if (x == std::string::npos || !cli::parse_whole(value.substr(0, x), 16, 4096, width) ||
+          !cli::parse_whole(value.substr(x + 1), 16, 4096, height)) {
+        args.errors.push_back({"size", "--size takes WxH with 16..4096 a side, like 640x480"});
       }
     } else if (name == "out") {
       out_dir = value;
     } else if (name == "compare") {
       golden_dir = value;
-    } else if (name == "tolerance" && !io::parse_whole(value, 0, 255, tolerance)) {
-      cli.errors.push_back({"tolerance", "--tolerance takes 0..255"});
-    } else if (name == "max-diff-pixels" && !io::parse_whole(value, 0, 1LL << 30, max_diff)) {
-      cli.errors.push_back({"max-diff-pixels", "--max-diff-pixels takes a whole number >= 0"});
+    } else if (name == "tolerance" && !cli::parse_whole(value, 0, 255, tolerance)) {
+      args.errors.push_back({"tolerance", "--tolerance takes 0..255"});
+    } else if (name == "max-diff-pixels" && !cli::parse_whole(value, 0, 1LL << 30, max_diff)) {
+      args.errors.push_back({"max-diff-pixels", "--max-diff-pixels takes a whole number >= 0"});
     } else if (name == "update") {
       update = true;
     }
   }
-  if (times.empty() && cli.errors.empty()) cli.errors.push_back({"at", "--at is required, like --at 0,5,50"});
-  if (update && golden_dir.empty()) cli.errors.push_back({"update", "--update goes with --compare DIR"});
-  if (!cli.errors.empty()) return fail_usage(cli.errors);
+  if (!scene_path.empty() && !times.empty()) args.errors.push_back({"scene", "--scene and --at do not go together"});
+  if (times.empty() && scene_path.empty() && args.errors.empty()) {
+    args.errors.push_back({"at", "--at is required, like --at 0,5,50 (or --scene FILE)"});
+  }
+  struct Frame {
+    std::string name;
+    double t;
+    usv::render::Scene scene;
+  };
+  std::vector<Frame> frames;
+  if (!scene_path.empty() && args.errors.empty()) {
+    std::string text, err;
+    usv::render::Scene given;
+    if (!cli::read_file(scene_path, text, err)) {
+      args.errors.push_back({"scene", "--scene: " + err});
+    } else if (io::ParsedJson parsed = io::parse_json_object(text); !parsed.error.empty()) {
+      args.errors.push_back({"scene", "--scene " + scene_path + ": " + parsed.error});
+    } else {
+      for (auto& e : io::scene_from_json(parsed.value, given)) {
+        args.errors.push_back({e.key, "--scene " + scene_path + ": " + e.message});
+      }
+    }
+    frames.push_back({"scene.png", 0, given});
+  }
+  if (update && golden_dir.empty()) args.errors.push_back({"update", "--update goes with --compare DIR"});
+  if (!args.errors.empty()) return fail_usage(args.errors);
 
+  usv::render::pin_default_driver();  // before any thread exists
   std::string error;
   auto renderer = usv::render::make_osmesa_renderer(error);
   if (!renderer) {
@@ -116,32 +155,29 @@ int main(int argc, char** argv) {
   }
 
   // Simulate up to the last time, keeping the sample at each requested one.
-  const usv::Params& p = cli.params;
-  std::map<long long, std::vector<double>> wanted;  // k -> times asking for it
-  for (double t : times) wanted[std::llround(t / p.dt)].push_back(t);
-  struct Frame {
-    double t;
-    usv::render::Scene scene;
-  };
-  std::vector<Frame> frames;
-  usv::HeadingTrail trail;
-  usv::Simulation sim(p);
-  const long long last_k = wanted.rbegin()->first;
-  for (;;) {
-    const usv::Sample& s = sim.sample();
-    trail.add(s);
-    if (auto it = wanted.find(s.k); it != wanted.end()) {
-      for (double t : it->second) frames.push_back({t, usv::make_scene(s, p, trail.points())});
+  const usv::Params& p = args.params;
+  if (scene_path.empty()) {
+    std::map<long long, std::vector<double>> wanted;  // k -> times asking for it
+    for (double t : times) wanted[std::llround(t / p.dt)].push_back(t);
+    usv::scene::HeadingTrail trail(p.dt);
+    usv::Simulation sim(p);
+    const long long last_k = wanted.rbegin()->first;
+    for (;;) {
+      const usv::Sample& s = sim.sample();
+      trail.add(s);
+      if (auto it = wanted.find(s.k); it != wanted.end()) {
+        for (double t : it->second) frames.push_back({frame_name(t), t, usv::scene::make_scene(s, p, trail.points())});
+      }
+      if (s.k >= last_k) break;
+      sim.step();
+      if (sim.status() == usv::RunStatus::kDiverged) {
+        std::cerr << "usv-snapshot: the run diverged before t = " << times.back() << ": "
+                  << sim.divergence_reason() << "\n";
+        return 3;
+      }
     }
-    if (s.k >= last_k) break;
-    sim.step();
-    if (sim.status() == usv::RunStatus::kDiverged) {
-      std::cerr << "usv-snapshot: the run diverged before t = " << times.back() << ": "
-                << sim.divergence_reason() << "\n";
-      return 3;
-    }
+    std::sort(frames.begin(), frames.end(), [](const Frame& a, const Frame& b) { return a.t < b.t; });
   }
-  std::sort(frames.begin(), frames.end(), [](const Frame& a, const Frame& b) { return a.t < b.t; });
 
   const fs::path target = update ? fs::path(golden_dir) : fs::path(out_dir);
   std::error_code ec;
@@ -165,7 +201,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     const std::vector<std::uint8_t> png = usv::render::encode_png(img);
-    const std::string name = frame_name(f.t);
+    const std::string& name = f.name;
     manifest["frames"].push_back({{"t", f.t}, {"file", name}, {"psi", f.scene.psi_deg},
                                   {"psi_d", f.scene.psi_d_deg}, {"rudder", f.scene.rudder_deg}});
     if (!comparing) {

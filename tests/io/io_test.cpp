@@ -1,4 +1,7 @@
-#include "tools/usv_io.hpp"
+#include "io/io.hpp"
+
+#include <algorithm>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -84,36 +87,85 @@ TEST(CsvTest, RowsReadBackToTheSameDoubles) {
   Sample s;
   s.t = 0.1 + 0.2;
   s.psi = -1.0 / 3.0;
-  std::vector<std::string> unknown;
-  const std::vector<std::string> names = {"t", "psi", "nope"};
-  const auto fields = select_fields(names, unknown);
-  ASSERT_EQ(fields.size(), 2u);
-  ASSERT_EQ(unknown, std::vector<std::string>{"nope"});
+  s.f = 1e-300;
   std::string row;
-  append_csv_row(row, s, fields);
-  const auto comma = row.find(',');
-  EXPECT_EQ(std::stod(row.substr(0, comma)), s.t);
-  EXPECT_EQ(std::stod(row.substr(comma + 1)), s.psi);
-  EXPECT_EQ(csv_header(fields), "t,psi\n");
+  append_csv_row(row, s);
+  ASSERT_EQ(row.back(), '\n');
+  std::vector<double> values;
+  for (std::size_t pos = 0; pos < row.size();) {
+    const std::size_t end = std::min(row.find(',', pos), row.size() - 1);
+    values.push_back(std::stod(row.substr(pos, end - pos)));
+    pos = end + 1;
+  }
+  ASSERT_EQ(values.size(), kSampleColumns.size());
+  for (std::size_t i = 0; i < kSampleColumns.size(); ++i) {
+    EXPECT_EQ(values[i], s.*kSampleColumns[i].member) << kSampleColumns[i].name;
+  }
 }
 
-TEST(CliTest, FlagsOverrideConfigAndBadFlagsAreNamed) {
-  const char* argv[] = {"prog", "--chi", "0.01", "--scenario=paper-2", "--csv", "x.csv"};
-  constexpr std::string_view kFlags[] = {"csv"};
-  const CliParse ok = parse_cli(6, argv, kFlags, {});
-  ASSERT_TRUE(ok.errors.empty());
-  EXPECT_EQ(ok.params.chi, 0.01);
-  EXPECT_EQ(ok.params.scenario, Scenario::kPaper2);
-  ASSERT_EQ(ok.other.size(), 1u);
-  EXPECT_EQ(ok.other[0].second, "x.csv");
+TEST(CsvTest, HeaderNamesEveryColumnOfTheTableInOrder) {
+  std::string expected;
+  for (const SampleColumn& c : kSampleColumns) {
+    if (!expected.empty()) expected += ',';
+    expected += c.name;
+  }
+  EXPECT_EQ(csv_header(), expected + "\n");
+  EXPECT_EQ(csv_header().rfind("t,psi,r,", 0), 0u);
+}
 
-  const char* bad[] = {"prog", "--chi", "2", "--bogus", "1"};
-  const CliParse b = parse_cli(3, bad, kFlags, {});
-  ASSERT_FALSE(b.errors.empty());
-  EXPECT_EQ(b.errors[0].key, "chi");
-  const CliParse u = parse_cli(5, bad, kFlags, {});
-  ASSERT_FALSE(u.errors.empty());
-  EXPECT_EQ(u.errors[0].key, "bogus");
+TEST(ColumnsJsonTest, EveryColumnHasAUnitALabelAndADescription) {
+  const json cols = columns_to_json();
+  ASSERT_EQ(cols.size(), kSampleColumns.size());
+  std::size_t streamed = 0;
+  for (const json& c : cols) {
+    EXPECT_FALSE(c["label"].get<std::string>().empty()) << c;
+    EXPECT_FALSE(c["description"].get<std::string>().empty()) << c;
+    EXPECT_TRUE(c.contains("unit")) << c;
+    streamed += c["streamed"].get<bool>() ? 1 : 0;
+  }
+  EXPECT_EQ(streamed, kStreamColumnCount);
+}
+
+TEST(SceneJsonTest, ReadsEveryKeyAndRefusesBadOnesWholly) {
+  render::Scene sc;
+  const json ok = {{"psi", 30}, {"psi_d", 40}, {"rudder", -5}, {"rudder_command", -5.5},
+                   {"rudder_limit", 20}, {"r", 2}, {"trail", {28, 29, 30}}};
+  ASSERT_TRUE(scene_from_json(ok, sc).empty());
+  EXPECT_EQ(sc.psi_deg, 30);
+  EXPECT_EQ(sc.psi_d_deg, 40);
+  EXPECT_EQ(sc.rudder_deg, -5);
+  EXPECT_EQ(sc.rudder_command_deg, -5.5);
+  EXPECT_EQ(sc.rudder_limit_deg, 20);
+  EXPECT_EQ(sc.r_deg_s, 2);
+  EXPECT_EQ(sc.trail_psi_deg, (std::vector<double>{28, 29, 30}));
+  for (const json& bad : {json{{"psi", "x"}}, json{{"nope", 1}}, json{{"trail", {1, "a"}}}, json{{"trail", 3}},
+                          json::parse(R"({"psi": 1e400})", nullptr, false)}) {
+    render::Scene before = sc;
+    const auto errors = scene_from_json(bad, sc);
+    EXPECT_FALSE(errors.empty()) << bad;
+    EXPECT_EQ(sc.psi_deg, before.psi_deg);
+    EXPECT_EQ(sc.trail_psi_deg, before.trail_psi_deg);
+  }
+}
+
+TEST(PictureJsonTest, NamesEveryFrameAndColourAnElementUses) {
+  const json pic = picture_to_json();
+  std::set<std::string> frames, colors;
+  for (const json& f : pic["frames"]) frames.insert(f["name"]);
+  for (const auto& [name, rgba] : pic["colors"].items()) {
+    colors.insert(name);
+    EXPECT_EQ(rgba.size(), 4u);
+  }
+  for (const json& f : pic["frames"]) {
+    if (f.contains("parent")) {
+      EXPECT_TRUE(frames.count(f["parent"])) << f;
+    }
+  }
+  ASSERT_FALSE(pic["elements"].empty());
+  for (const json& e : pic["elements"]) {
+    EXPECT_TRUE(frames.count(e["frame"])) << e;
+    EXPECT_TRUE(colors.count(e["color"])) << e;
+  }
 }
 
 }  // namespace

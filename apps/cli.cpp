@@ -1,0 +1,150 @@
+#include "apps/cli.hpp"
+
+#include <array>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "io/io.hpp"
+
+namespace usv::cli {
+namespace {
+
+const Flag* find_flag(std::span<const Flag> flags, std::string_view name) {
+  for (const Flag& f : flags) {
+    if (f.name == name) return &f;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+int report_usage_errors(std::string_view program, const std::vector<ParamError>& errors,
+                        std::string_view consequence) {
+  for (const auto& e : errors) std::cerr << program << ": " << e.message << "\n";
+  std::cerr << program << ": " << consequence << " (see --help)\n";
+  return 2;
+}
+
+bool parse_whole(const std::string& text, long long lo, long long hi, long long& out) {
+  try {
+    std::size_t used = 0;
+    out = std::stoll(text, &used);
+    return used == text.size() && out >= lo && out <= hi;
+  } catch (...) {
+    return false;
+  }
+}
+
+bool read_file(const std::string& path, std::string& out, std::string& error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    error = "cannot open '" + path + "'";
+    return false;
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  out = ss.str();
+  return true;
+}
+
+Parsed parse(int argc, const char* const* argv, std::span<const Flag> own_flags) {
+  Parsed out;
+  std::vector<std::pair<std::string, std::string>> table_flags;
+  std::string config_path;
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      out.help = true;
+      continue;
+    }
+    if (arg.rfind("--", 0) != 0) {
+      out.errors.push_back({"", "unexpected argument '" + arg + "' (flags start with --)"});
+      continue;
+    }
+    std::string name = arg.substr(2), value;
+    bool has_value = false;
+    if (auto eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+      has_value = true;
+    }
+    const Flag* own = find_flag(own_flags, name);
+    const bool is_param = find_param(name) != nullptr;
+    if (own == nullptr && !is_param && name != "config") {
+      out.errors.push_back({name, "unknown flag --" + name});
+      continue;
+    }
+    if (own != nullptr && !own->takes_value) {
+      if (has_value) {
+        out.errors.push_back({name, "--" + name + " takes no value"});
+      } else {
+        out.other.emplace_back(name, "");
+      }
+      continue;
+    }
+    if (!has_value) {
+      if (i + 1 >= argc) {
+        out.errors.push_back({name, "--" + name + " needs a value"});
+        continue;
+      }
+      value = argv[++i];
+    }
+    if (name == "config") {
+      config_path = value;
+    } else if (is_param) {
+      table_flags.emplace_back(name, value);
+    } else {
+      out.other.emplace_back(name, value);
+    }
+  }
+  if (!out.errors.empty()) return out;
+
+  // The config file first, then flags override it.
+  Params p;
+  if (!config_path.empty()) {
+    std::string text, err;
+    if (!read_file(config_path, text, err)) {
+      out.errors.push_back({"config", "--config: " + err});
+      return out;
+    }
+    io::ParsedJson parsed = io::parse_json_object(text);
+    if (!parsed.error.empty()) {
+      out.errors.push_back({"config", "--config " + config_path + ": " + parsed.error});
+      return out;
+    }
+    // A config may carry a label (the web export does); it is not a parameter.
+    static constexpr std::array<std::string_view, 1> kExtra = {"label"};
+    for (auto& e : io::set_from_json(parsed.value, p, kExtra)) {
+      out.errors.push_back({e.key, "--config " + config_path + ": " + e.message});
+    }
+    if (!out.errors.empty()) return out;
+  }
+  for (const auto& [key, value] : table_flags) {
+    if (auto e = set_param_from_text(p, key, value)) out.errors.push_back(*e);
+  }
+  if (out.errors.empty()) out.errors = validate(p);
+  out.params = p;
+  return out;
+}
+
+std::string params_help() {
+  std::ostringstream os;
+  const Params defaults;
+  for (const ParamSpec& spec : param_table()) {
+    os << "  --" << spec.key << ' ';
+    if (spec.type == ParamType::kChoice) {
+      std::string names;
+      for (auto c : spec.choices) names.append(names.empty() ? "" : "|").append(c);
+      os << names;
+    } else {
+      os << "<" << (spec.unit.empty() ? "number" : spec.unit) << "> in [" << format_number(spec.min)
+         << ", " << format_number(spec.max) << "]";
+    }
+    os << "  (default " << param_value_text(defaults, spec) << ", "
+       << (spec.live ? "live" : "on reset") << ")\n      " << spec.description << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace usv::cli

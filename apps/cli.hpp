@@ -1,0 +1,46 @@
+// The command-line parser shared by usv-sim, usv-snapshot and usv-server,
+// built from the parameter table: --<key> <value> or --<key>=<value> for every
+// table key, --config FILE.json, and each program's own flags in the same two
+// forms. Bad flags are reported the same way by every program.
+#pragma once
+
+#include <span>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "sim/params.hpp"
+
+namespace usv::cli {
+
+// One of a program's own flags (not a table parameter).
+struct Flag {
+  std::string_view name;  // without the leading --
+  bool takes_value;
+};
+
+struct Parsed {
+  Params params;  // the defaults, then --config, then table flags; validated
+  std::vector<std::pair<std::string, std::string>> other;  // own flags, in order ("" for no value)
+  std::vector<ParamError> errors;
+  bool help = false;
+};
+
+Parsed parse(int argc, const char* const* argv, std::span<const Flag> own_flags);
+
+// Help text for every table parameter, generated from the table.
+std::string params_help();
+
+// Prints each problem as "PROGRAM: message", then "PROGRAM: <consequence>
+// (see --help)"; returns 2, the exit status for bad input.
+int report_usage_errors(std::string_view program, const std::vector<ParamError>& errors,
+                        std::string_view consequence = "nothing was written");
+
+// A whole decimal number in [lo, hi], the whole text.
+bool parse_whole(const std::string& text, long long lo, long long hi, long long& out);
+
+// Reads a whole file; false with a message on failure.
+bool read_file(const std::string& path, std::string& out, std::string& error);
+
+}  // namespace usv::cli

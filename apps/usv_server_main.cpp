@@ -1,0 +1,123 @@
+// usv-server: runs the quantized heading loop in real time for every browser
+// page and streams its state as Server-Sent Events.
+#include <signal.h>
+
+#include <array>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "apps/cli.hpp"
+#include "scene/scene_builder.hpp"
+#include "server/http_server.hpp"
+#include "server/render_service.hpp"
+
+namespace {
+
+namespace cli = usv::cli;
+
+constexpr std::array<cli::Flag, 6> kFlags = {{{"host", true},
+                                              {"port", true},
+                                              {"web", true},
+                                              {"max-sessions", true},
+                                              {"max-streams", true},
+                                              {"idle-timeout", true}}};
+
+void print_help() {
+  std::cout << "usage: usv-server [--host 127.0.0.1] [--port 8080] [--web DIR] [--max-sessions N]\n"
+               "                  [--max-streams N] [--idle-timeout S] [--<key> <value> ...] [--config FILE.json]\n\n"
+               "Serves the dashboard and the API under /api; runs until SIGINT/SIGTERM.\n"
+               "  --host ADDR         address to listen on (default 127.0.0.1)\n"
+               "  --port N            0..65535, 0 for any free port (default 8080)\n"
+               "  --web DIR           the dashboard's folder (default: "
+            << USV_DEFAULT_WEB_DIR
+            << ")\n"
+               "  --max-sessions N    1..10000 (default 256)\n"
+               "  --max-streams N     1..4000 (default 256)\n"
+               "  --idle-timeout S    seconds before an unused session is reclaimed, 1..86400 (default 300)\n\n"
+               "Parameters (the defaults of every new session; also keys of --config FILE.json):\n"
+            << cli::params_help();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const cli::Parsed args = cli::parse(argc, argv, kFlags);
+  if (args.help) {
+    print_help();
+    return 0;
+  }
+  usv::server::ServerOptions options;
+  options.web_dir = USV_DEFAULT_WEB_DIR;
+  options.defaults = args.params;
+  std::vector<usv::ParamError> errors = args.errors;
+  for (const auto& [name, value] : args.other) {
+    long long n = 0;
+    auto whole = [&](long long lo, long long hi) {
+      if (cli::parse_whole(value, lo, hi, n)) return true;
+      errors.push_back({name, "--" + name + " takes a whole number from " + std::to_string(lo) + " to " +
+                                  std::to_string(hi) + ", not '" + value + "'"});
+      return false;
+    };
+    if (name == "host") {
+      options.host = value;
+    } else if (name == "web") {
+      options.web_dir = value;
+    } else if (name == "port" && whole(0, 65535)) {
+      options.port = static_cast<int>(n);
+    } else if (name == "max-sessions" && whole(1, 10000)) {
+      options.max_sessions = static_cast<std::size_t>(n);
+    } else if (name == "max-streams" && whole(1, 4000)) {
+      options.max_streams = static_cast<std::size_t>(n);
+    } else if (name == "idle-timeout" && whole(1, 86400)) {
+      options.idle_timeout = std::chrono::seconds(n);
+    }
+  }
+  if (!errors.empty()) return cli::report_usage_errors("usv-server", errors, "not started");
+
+  // Signals go to one waiting thread, never to a worker mid-request.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  // Frames are drawn on one render thread that owns the OSMesa context and
+  // encoded on the cores beside it. llvmpipe rasterizes on that thread
+  // (LP_NUM_THREADS=0, unless the caller chose): its own rasterizer threads
+  // only take the cores from the encoders (docs/BENCHMARKS.md). Set here,
+  // before any thread exists, because setenv is not thread-safe.
+  setenv("LP_NUM_THREADS", "0", /*overwrite=*/0);
+  usv::render::pin_default_driver();
+  usv::server::RenderService renderer(1);
+  if (std::string why; renderer.ok(why)) {
+    options.frame = [&renderer](const usv::server::FrameRequest& f, std::string& error) {
+      return renderer.frame_png(usv::scene::make_scene(f.sample, f.params, f.trail_psi), f.width_px, f.height_px, error);
+    };
+  } else {
+    std::cerr << "usv-server: frames are off: " << why << "\n";
+  }
+
+  usv::server::HttpServer server(options);
+  std::string error;
+  const int port = server.bind(error);
+  if (port < 0) {
+    std::cerr << "usv-server: " << error << "\n";
+    return 1;
+  }
+  std::cout << "usv-server: serving http://" << options.host << ":" << port << "/ (dashboard from "
+            << options.web_dir << ")" << std::endl;
+  std::thread waiter([&] {
+    int sig = 0;
+    sigwait(&signals, &sig);
+    std::cout << "usv-server: " << (sig == SIGINT ? "SIGINT" : "SIGTERM") << ", stopping" << std::endl;
+    server.stop();
+  });
+  server.listen();
+  server.stop();
+  // listen() also returns on its own errors: make sure the waiter ends.
+  pthread_kill(waiter.native_handle(), SIGTERM);
+  waiter.join();
+  return 0;
+}

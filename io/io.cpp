@@ -1,0 +1,325 @@
+#include "io/io.hpp"
+
+#include "render/picture.hpp"
+
+#include <array>
+#include <cmath>
+#include <set>
+
+namespace usv::io {
+namespace {
+
+
+bool is_extra(std::string_view key, std::span<const std::string_view> extra) {
+  for (auto e : extra) {
+    if (e == key) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+ParsedJson parse_json_object(std::string_view text) {
+  ParsedJson out;
+  // Duplicate top-level keys would silently keep the last one: refuse them.
+  std::set<std::string> seen;
+  std::string duplicate;
+  json::parser_callback_t cb = [&](int depth, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::key && depth == 1) {
+      const auto& k = parsed.get_ref<const std::string&>();
+      if (!seen.insert(k).second && duplicate.empty()) duplicate = k;
+    }
+    return true;
+  };
+  out.value = json::parse(text.begin(), text.end(), cb, /*allow_exceptions=*/false);
+  if (out.value.is_discarded()) {
+    out.error = "The body is not valid JSON.";
+  } else if (!out.value.is_object()) {
+    out.error = "Expected a JSON object such as {\"chi\": 0.002}.";
+  } else if (!duplicate.empty()) {
+    out.error = "The key '" + duplicate + "' appears more than once.";
+  }
+  if (!out.error.empty()) out.value = json();
+  return out;
+}
+
+std::vector<ParamError> set_from_json(const json& obj, Params& base,
+                                      std::span<const std::string_view> extra_keys) {
+  std::vector<ParamError> errors;
+  if (!obj.is_object()) return {{"", "Expected a JSON object of parameters."}};
+  Params p = base;
+  for (const auto& [key, value] : obj.items()) {
+    if (is_extra(key, extra_keys)) continue;
+    const ParamSpec* spec = find_param(key);
+    if (spec == nullptr) {
+      errors.push_back({key, "'" + key + "' is not a parameter (see GET /api/schema)."});
+      continue;
+    }
+    if (spec->type == ParamType::kChoice) {
+      if (!value.is_string()) {
+        errors.push_back({key, key + " must be a string naming one of its choices."});
+        continue;
+      }
+      if (auto e = set_param_from_text(p, key, value.get_ref<const std::string&>())) {
+        errors.push_back(*e);
+      }
+      continue;
+    }
+    if (!value.is_number()) {
+      errors.push_back({key, key + " must be a number."});
+      continue;
+    }
+    const double v = value.get<double>();
+    if (!std::isfinite(v)) {
+      errors.push_back({key, key + " must be a finite number."});
+      continue;
+    }
+    spec->set(p, v);
+  }
+  if (errors.empty()) base = p;
+  return errors;
+}
+
+std::vector<ParamError> apply_json(const json& obj, Params& base,
+                                   std::span<const std::string_view> extra_keys) {
+  Params p = base;
+  std::vector<ParamError> errors = set_from_json(obj, p, extra_keys);
+  if (errors.empty()) errors = validate(p);
+  if (errors.empty()) base = p;
+  return errors;
+}
+
+json param_to_json(const Params& p, const ParamSpec& spec) {
+  if (spec.type == ParamType::kChoice) return param_value_text(p, spec);
+  return spec.get(p);
+}
+
+json params_to_json(const Params& p) {
+  json j = json::object();
+  for (const ParamSpec& spec : param_table()) j[std::string(spec.key)] = param_to_json(p, spec);
+  return j;
+}
+
+json schema_to_json(const Params& defaults) {
+  json rows = json::array();
+  for (const ParamSpec& spec : param_table()) {
+    json row = {{"key", spec.key},
+                {"unit", spec.unit},
+                {"description", spec.description},
+                {"apply", spec.live ? "live" : "on-reset"}};
+    if (spec.type == ParamType::kChoice) {
+      row["type"] = "choice";
+      row["choices"] = json::array();
+      for (auto c : spec.choices) row["choices"].push_back(c);
+      row["default"] = param_value_text(defaults, spec);
+    } else {
+      row["type"] = "number";
+      row["min"] = spec.min;
+      row["max"] = spec.max;
+      row["step"] = spec.step;
+      row["default"] = spec.get(defaults);
+    }
+    rows.push_back(std::move(row));
+  }
+  return {{"params", rows}};
+}
+
+json metrics_to_json(const Metrics& m) {
+  return {
+      {"samples", m.samples},
+      {"executions_tau", m.executions_tau},
+      {"executions_q_tau", m.executions_q_tau},
+      {"messages_q_psi", m.q_psi.messages},
+      {"messages_q_r", m.q_r.messages},
+      {"messages_q_tau", m.q_tau.messages},
+      {"max_quant_error_q_psi", m.q_psi.max_abs_error},
+      {"max_quant_error_q_r", m.q_r.max_abs_error},
+      {"max_quant_error_q_tau", m.q_tau.max_abs_error},
+      {"error_samples", m.error_samples},
+      {"rms_heading_error", m.rms_heading_error},
+      {"max_abs_heading_error", m.max_abs_heading_error},
+      {"max_abs_tau_gap", m.max_abs_tau_gap},
+      {"lemma3_ratio_max", m.lemma3_ratio_max},
+      {"f_star", m.f_star},
+      {"eso_error_max", m.eso_error_max},
+      {"lemma2_bound", m.lemma2_bound},
+  };
+}
+
+json errors_to_json(const std::vector<ParamError>& errors) {
+  json list = json::array();
+  for (const auto& e : errors) list.push_back({{"key", e.key}, {"error", e.message}});
+  json out = {{"error", errors.empty() ? "" : errors.front().message}, {"errors", list}};
+  if (!errors.empty() && !errors.front().key.empty()) out["key"] = errors.front().key;
+  return out;
+}
+
+json summary_to_json(const Params& p, const RunResult& r) {
+  json j = metrics_to_json(r.metrics);
+  j["steps"] = r.steps;
+  j["diverged"] = r.status == RunStatus::kDiverged;
+  if (r.status == RunStatus::kDiverged) j["reason"] = r.divergence_reason;
+  const Lemma2 l2 = lemma2_constants();
+  json P = json::array();
+  for (int i = 0; i < 3; ++i) P.push_back({l2.P(i, 0), l2.P(i, 1), l2.P(i, 2)});
+  j["lemma2_P"] = P;
+  j["lemma2_norm_PB"] = l2.norm_PB;
+  j["params"] = params_to_json(p);
+  return j;
+}
+
+json columns_to_json() {
+  json rows = json::array();
+  for (const SampleColumn& c : kSampleColumns) {
+    rows.push_back({{"name", c.name},
+                    {"unit", c.unit},
+                    {"label", c.label},
+                    {"description", c.description},
+                    {"streamed", c.streamed}});
+  }
+  return rows;
+}
+
+json sample_to_json(const Sample& s) {
+  json j = json::object();
+  for (const SampleColumn& c : kSampleColumns) j[std::string(c.name)] = s.*c.member;
+  j["k"] = s.k;
+  return j;
+}
+
+void append_csv_row(std::string& out, const Sample& s) {
+  bool first = true;
+  for (const SampleColumn& c : kSampleColumns) {
+    if (!first) out += ',';
+    first = false;
+    out += format_number(s.*c.member);
+  }
+  out += '\n';
+}
+
+std::string csv_header() {
+  std::string h;
+  for (const SampleColumn& c : kSampleColumns) {
+    if (!h.empty()) h += ',';
+    h += c.name;
+  }
+  return h + '\n';
+}
+
+namespace {
+
+json angle_json(const render::Angle& a) {
+  if (a.binding == render::Binding::kNone) return a.offset;
+  return {{"binding", render::binding_name(a.binding)}, {"scale", a.scale}, {"offset", a.offset}};
+}
+
+json rgba_json(const render::Rgba& c) { return {c.r, c.g, c.b, c.a}; }
+
+}  // namespace
+
+json picture_to_json() {
+  const render::Picture& pic = render::ship_picture();
+  json colors = json::object();
+  for (const auto& c : pic.colors) colors[std::string(c.name)] = rgba_json(c.rgba);
+  json frames = json::array();
+  for (const render::Frame& f : pic.frames) {
+    json j = {{"name", f.name}};
+    if (f.parent < 0) {
+      j["origin"] = {f.ox_w, f.oy_h, f.ox_s, f.oy_s};
+    } else {
+      j["parent"] = pic.frames[static_cast<std::size_t>(f.parent)].name;
+      j["at"] = f.at;
+      j["rotate"] = angle_json(f.rotate);
+    }
+    frames.push_back(std::move(j));
+  }
+  json elements = json::array();
+  for (const render::Element& e : pic.elements) {
+    json j = {{"kind", render::shape_name(e.kind)},
+              {"frame", pic.frames[static_cast<std::size_t>(e.frame)].name},
+              {"color", pic.colors[static_cast<std::size_t>(e.color)].name}};
+    if (e.color_saturated >= 0) j["color_saturated"] = pic.colors[static_cast<std::size_t>(e.color_saturated)].name;
+    if (e.only_saturated) j["show"] = "saturated";
+    if (e.mirror) j["mirror"] = true;
+    if (!e.points.empty()) j["points"] = e.points;
+    switch (e.kind) {
+      case render::ShapeKind::kPolygon: break;
+      case render::ShapeKind::kLine: j["width"] = e.width; break;
+      case render::ShapeKind::kArc:
+        j["r0"] = e.r0;
+        j["r1"] = e.r1;
+        j["a0"] = angle_json(e.a0);
+        j["a1"] = angle_json(e.a1);
+        break;
+      case render::ShapeKind::kDisk: j["radius"] = e.radius; break;
+      case render::ShapeKind::kTrail:
+        j["r0"] = e.r0;
+        j["radius"] = e.radius;
+        j["alpha0"] = e.alpha0;
+        j["alpha1"] = e.alpha1;
+        break;
+      case render::ShapeKind::kGaugeTicks:
+        j["r0"] = e.r0;
+        j["spacing"] = e.spacing;
+        j["len0"] = e.len0;
+        j["len1"] = e.len1;
+        j["width"] = e.width;
+        break;
+      case render::ShapeKind::kBar:
+        j["r0"] = e.r0;
+        j["width"] = e.width;
+        j["value"] = angle_json(e.a0);
+        break;
+    }
+    elements.push_back(std::move(j));
+  }
+  return {{"background", rgba_json(pic.background)}, {"colors", colors}, {"frames", frames}, {"elements", elements}};
+}
+
+std::vector<ParamError> scene_from_json(const json& obj, render::Scene& out) {
+  if (!obj.is_object()) return {{"", "Expected a JSON object describing the scene."}};
+  render::Scene sc = out;
+  std::vector<ParamError> errors;
+  const std::pair<const char*, double render::Scene::*> numbers[] = {
+      {"psi", &render::Scene::psi_deg},
+      {"psi_d", &render::Scene::psi_d_deg},
+      {"rudder", &render::Scene::rudder_deg},
+      {"rudder_command", &render::Scene::rudder_command_deg},
+      {"rudder_limit", &render::Scene::rudder_limit_deg},
+      {"r", &render::Scene::r_deg_s}};
+  auto finite_number = [](const json& v) { return v.is_number() && std::isfinite(v.get<double>()); };
+  for (const auto& [key, value] : obj.items()) {
+    bool known = false;
+    for (const auto& [name, member] : numbers) {
+      if (key != name) continue;
+      known = true;
+      if (finite_number(value)) {
+        sc.*member = value.get<double>();
+      } else {
+        errors.push_back({key, key + " must be a finite number."});
+      }
+    }
+    if (key == "trail") {
+      known = true;
+      sc.trail_psi_deg.clear();
+      if (!value.is_array() || value.size() > 1000) {
+        errors.push_back({key, "trail must be an array of at most 1000 headings."});
+      } else {
+        for (const json& v : value) {
+          if (!finite_number(v)) {
+            errors.push_back({key, "every trail heading must be a finite number."});
+            break;
+          }
+          sc.trail_psi_deg.push_back(v.get<double>());
+        }
+      }
+    }
+    if (!known) {
+      errors.push_back({key, "'" + key + "' is not a scene key (psi, psi_d, rudder, rudder_command, rudder_limit, r, trail)."});
+    }
+  }
+  if (errors.empty()) out = std::move(sc);
+  return errors;
+}
+
+}  // namespace usv::io

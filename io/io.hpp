@@ -1,0 +1,72 @@
+// Conversions between the simulation's plain structs and the outside world:
+// JSON (config files, the HTTP API, summaries) and CSV rows. Every parameter
+// goes through sim/params.hpp's table and validate(), every sample column
+// through sim/sample.hpp's table. No command-line parsing, no printing.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "render/scene.hpp"
+#include "sim/params.hpp"
+#include "sim/simulation.hpp"
+
+namespace usv::io {
+
+using nlohmann::json;
+
+// A parsed body or file: the JSON, or the reason it is not acceptable JSON
+// (malformed, duplicate top-level key). Never throws.
+struct ParsedJson {
+  json value;
+  std::string error;
+};
+ParsedJson parse_json_object(std::string_view text);
+
+// Applies the keys of a JSON object to `base` strictly: every key must be a
+// parameter (or listed in `extra_keys`, which are skipped), numbers must be
+// JSON numbers and finite, choices must be one of their names. Then
+// validate()s the result. On any problem returns every problem and leaves
+// `base` unchanged; otherwise writes the new parameters into `base`.
+// The same key and type checks without validate(): for a config file that
+// flags may still override.
+std::vector<ParamError> set_from_json(const json& obj, Params& base,
+                                      std::span<const std::string_view> extra_keys = {});
+std::vector<ParamError> apply_json(const json& obj, Params& base,
+                                   std::span<const std::string_view> extra_keys = {});
+
+json params_to_json(const Params& p);
+// One parameter's value: a number, or a choice's name.
+json param_to_json(const Params& p, const ParamSpec& spec);
+// The parameter table, with `defaults` as each row's default.
+json schema_to_json(const Params& defaults = Params{});
+json metrics_to_json(const Metrics& m);
+json errors_to_json(const std::vector<ParamError>& errors);
+// The summary object the CLI writes for a run.
+json summary_to_json(const Params& p, const RunResult& r);
+
+// The sample-column table as JSON rows (name, unit, label, description,
+// streamed), for the schema.
+json columns_to_json();
+// Every column of the table for one sample, keyed by name, plus k.
+json sample_to_json(const Sample& s);
+
+// CSV of the sample-column table: the header line and one row a sample.
+std::string csv_header();
+void append_csv_row(std::string& out, const Sample& s);
+
+// The ship picture's shapes (render/picture.hpp) as JSON: colours as
+// [r, g, b, a] in 0..1, frames and elements with their fields by name.
+json picture_to_json();
+
+// A Scene from a JSON object with the keys psi, psi_d, rudder, rudder_command,
+// rudder_limit, r (numbers, degrees) and trail (an array of headings); every
+// key is optional (the Scene's default). Unknown keys, non-numbers and
+// non-finite values are errors; on any error `out` is unchanged.
+std::vector<ParamError> scene_from_json(const json& obj, render::Scene& out);
+
+}  // namespace usv::io

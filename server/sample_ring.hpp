@@ -1,0 +1,36 @@
+// The streamed columns of recent samples (sim/sample.hpp's table), in a
+// fixed-capacity ring indexed by sample number k.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "sim/sample.hpp"
+
+namespace usv::server {
+
+// One sample's streamed columns, in kStreamColumns order.
+using StreamRow = std::array<double, kStreamColumnCount>;
+StreamRow stream_row(const Sample& s);
+
+class SampleRing {
+ public:
+  explicit SampleRing(std::size_t capacity) : rows_(capacity) {}
+  // Appends sample k; a k that does not follow the newest (a reset) starts over.
+  void push(long long k, const StreamRow& row);
+  void clear() { count_ = 0; }
+  // Oldest and newest k held; empty() when nothing is.
+  bool empty() const { return count_ == 0; }
+  long long first_k() const { return last_k_ - static_cast<long long>(count_) + 1; }
+  long long last_k() const { return last_k_; }
+  const StreamRow& at(long long k) const { return rows_[static_cast<std::size_t>(k) % rows_.size()]; }
+  std::size_t capacity() const { return rows_.size(); }
+
+ private:
+  std::vector<StreamRow> rows_;
+  std::size_t count_ = 0;
+  long long last_k_ = -1;
+};
+
+}  // namespace usv::server

@@ -1,0 +1,92 @@
+#include "server/session_manager.hpp"
+
+namespace usv::server {
+
+std::shared_ptr<Session> SessionManager::create(const Params& params, const std::string& label,
+                                                Clock::time_point now) {
+  std::lock_guard lock(m_);
+  if (sessions_.size() >= options_.max_sessions) return nullptr;
+  std::string id;
+  do {
+    id = random_hex(8);
+  } while (sessions_.count(id) != 0);
+  auto s = std::make_shared<Session>(id, random_hex(32), label, params, now);
+  sessions_[id] = s;
+  return s;
+}
+
+std::shared_ptr<Session> SessionManager::find(const std::string& id) const {
+  std::lock_guard lock(m_);
+  auto it = sessions_.find(id);
+  return it == sessions_.end() ? nullptr : it->second;
+}
+
+bool SessionManager::remove(const std::string& id) {
+  std::shared_ptr<Session> s;
+  {
+    std::lock_guard lock(m_);
+    auto it = sessions_.find(id);
+    if (it == sessions_.end()) return false;
+    s = it->second;
+    sessions_.erase(it);
+  }
+  s->wake_all();
+  return true;
+}
+
+std::vector<std::shared_ptr<Session>> SessionManager::list() const {
+  std::lock_guard lock(m_);
+  std::vector<std::shared_ptr<Session>> out;
+  out.reserve(sessions_.size());
+  for (const auto& [id, s] : sessions_) out.push_back(s);
+  return out;
+}
+
+std::size_t SessionManager::size() const {
+  std::lock_guard lock(m_);
+  return sessions_.size();
+}
+
+void SessionManager::stream_opened(Session& s) {
+  std::lock_guard lock(m_);
+  ++s.streams_open();
+}
+
+void SessionManager::stream_closed(Session& s, Clock::time_point now) {
+  {
+    std::lock_guard lock(m_);
+    --s.streams_open();
+  }
+  s.touch(now);
+}
+
+void SessionManager::tick(Clock::time_point now) {
+  for (const auto& s : list()) s->advance(now, options_.max_steps_per_tick);
+  if (now >= next_reclaim_) {
+    reclaim_idle(now);
+    next_reclaim_ = now + std::chrono::seconds(1);
+  }
+}
+
+void SessionManager::wake_all() const {
+  for (const auto& s : list()) s->wake_all();
+}
+
+void SessionManager::reclaim_idle(Clock::time_point now) {
+  std::vector<std::shared_ptr<Session>> gone;
+  {
+    std::lock_guard lock(m_);
+    for (auto it = sessions_.begin(); it != sessions_.end();) {
+      Session& s = *it->second;
+      if (s.streams_open() == 0 && now - s.last_used() > options_.idle_timeout) {
+        gone.push_back(it->second);
+        it = sessions_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+  for (auto& s : gone) s->wake_all();
+}
+
+}  // namespace usv::server

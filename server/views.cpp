@@ -1,0 +1,100 @@
+#include "server/views.hpp"
+
+#include "io/io.hpp"
+#include "render/scene.hpp"
+#include "scene/scene_builder.hpp"
+#include "server/stream_limits.hpp"
+
+namespace usv::server {
+namespace {
+
+long long seconds_since_epoch(std::chrono::system_clock::time_point t) {
+  return std::chrono::duration_cast<std::chrono::seconds>(t.time_since_epoch()).count();
+}
+
+json status_fields(const std::string& id, const std::string& label, SessionStatus status, const std::string& reason,
+                   std::uint64_t params_version, double time_scale, double t) {
+  json j = {{"id", id},
+            {"label", label},
+            {"status", status_name(status)},
+            {"params_version", params_version},
+            {"time_scale", time_scale},
+            {"t", t}};
+  if (status == SessionStatus::kDiverged) j["reason"] = reason;
+  return j;
+}
+
+}  // namespace
+
+json status_json(const SessionView& v) {
+  return status_fields(v.id, v.label, v.status, v.reason, v.params_version, v.time_scale, v.sample.t);
+}
+
+json state_json(const SessionView& v) {
+  json pending = json::object();
+  for (const ParamSpec& spec : param_table()) {
+    if (spec.get(v.in_force) != spec.get(v.requested)) {
+      pending[std::string(spec.key)] = io::param_to_json(v.requested, spec);
+    }
+  }
+  json j = status_json(v);
+  j["params"] = io::params_to_json(v.in_force);
+  j["pending_on_reset"] = pending;
+  return j;
+}
+
+json summary_json(const SessionView& v) {
+  return {{"id", v.id},
+          {"label", v.label},
+          {"created", seconds_since_epoch(v.created)},
+          {"status", status_name(v.status)},
+          {"params", io::params_to_json(v.in_force)},
+          {"t", v.sample.t}};
+}
+
+json detail_json(const SessionView& v) {
+  json j = state_json(v);
+  j["sample"] = io::sample_to_json(v.sample);
+  j["metrics"] = io::metrics_to_json(v.metrics);
+  j["lag_s"] = v.lag_s;
+  j["resyncs"] = v.resyncs;
+  j["created"] = seconds_since_epoch(v.created);
+  return j;
+}
+
+json stream_event_json(const std::string& id, const std::string& label, const StreamBatch& b) {
+  json samples = json::object();
+  samples["k"] = b.ks;
+  for (std::size_t c = 0; c < kStreamColumns.size(); ++c) {
+    json col = json::array();
+    for (const StreamRow& row : b.rows) col.push_back(row[c]);
+    samples[std::string(kStreamColumns[c].name)] = std::move(col);
+  }
+  json j = status_fields(id, label, b.status, b.reason, b.params_version, b.time_scale, b.t);
+  j["samples"] = std::move(samples);
+  j["metrics"] = io::metrics_to_json(b.metrics);
+  j["lag_s"] = b.lag_s;
+  j["resyncs"] = b.resyncs;
+  if (b.skipped > 0) j["skipped"] = b.skipped;
+  return j;
+}
+
+json schema_json(const Params& defaults) {
+  json schema = io::schema_to_json(defaults);
+  schema["columns"] = io::columns_to_json();
+  schema["time_scale"] = {{"min", kMinTimeScale}, {"max", kMaxTimeScale}, {"default", kDefaultTimeScale}};
+  json streamed = json::array();
+  for (const SampleColumn& c : kStreamColumns) streamed.push_back(c.name);
+  schema["stream"] = {{"rate_default", kDefaultEventRate},
+                      {"rate_max", kMaxEventRate},
+                      {"samples_per_s_default", kDefaultSamplesPerSecond},
+                      {"samples_per_s_max", kMaxSamplesPerSecond},
+                      {"fields", streamed}};
+  schema["ship"] = {{"picture", io::picture_to_json()},
+                    {"rudder_limit_default", render::kDefaultRudderLimitDeg},
+                    {"trail_spacing_s", scene::kTrailSpacing_s},
+                    {"trail_count", scene::kTrailCount}};
+  return schema;
+}
+
+}  // namespace usv::server

@@ -1,0 +1,28 @@
+// The JSON the API answers with: sessions, stream events and the schema.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "server/session.hpp"
+
+namespace usv::server {
+
+using nlohmann::json;
+
+// What every stream event and control answer starts from: id, label, status
+// (and why it diverged), params_version, time_scale, t.
+json status_json(const SessionView& v);
+// status_json plus the params in force and the on-reset keys still pending.
+json state_json(const SessionView& v);
+json summary_json(const SessionView& v);  // a row of GET /api/sessions
+json detail_json(const SessionView& v);   // GET /api/sessions/{id}
+json stream_event_json(const std::string& id, const std::string& label, const StreamBatch& b);
+
+// GET /api/schema: the parameter table (with the server's defaults), the
+// sample columns, the time-scale range, the stream caps, and what the ship
+// picture needs (its shapes, the default rudder range, the trail).
+json schema_json(const Params& defaults);
+
+}  // namespace usv::server
