@@ -67,7 +67,7 @@ find_program(NODE_EXECUTABLE node)
 if(NODE_EXECUTABLE AND EXISTS /usr/bin/chromium AND EXISTS ${PROJECT_SOURCE_DIR}/web/node_modules/playwright-core)
   add_test(NAME web.dashboard COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/)
   set_tests_properties(web.dashboard PROPERTIES LABELS web TIMEOUT 300
-    ENVIRONMENT "USV_SERVER=$<TARGET_FILE:usv-server>;USV_WEB=${PROJECT_SOURCE_DIR}/web;USV_ARTIFACTS=${PROJECT_SOURCE_DIR}/test-artifacts")
+    ENVIRONMENT "USV_SERVER=$<TARGET_FILE:usv-server>;USV_SNAPSHOT=$<TARGET_FILE:usv-snapshot>;USV_WEB=${PROJECT_SOURCE_DIR}/web;USV_ARTIFACTS=${PROJECT_SOURCE_DIR}/test-artifacts")
 else()
   message(WARNING "web.dashboard test skipped: needs node, /usr/bin/chromium and web/node_modules (run ./scripts/test)")
 endif()

@@ -13,7 +13,7 @@ const PRESETS = {
   unquantized: { chi: 0 },
 };
 const KEEP_SECONDS = 60;
-const DEFAULT_RUDDER_LIMIT = 35;  // the physical range drawn when the run sets none
+const TIME_SCALES = [0.1, 0.25, 0.5, 1, 2, 5, 10, 20, 50];  // offered where the schema's range allows
 
 const state = {
   schema: null,      // rows of /api/schema by key
@@ -26,7 +26,9 @@ const state = {
   status: 'connecting',
   metrics: null,
   latest: null,      // newest sample (columns of one row)
-  buffer: new SampleBuffer(),
+  buffer: null,      // made from the schema's streamed columns
+  ship: null,        // the picture and its settings, from the schema
+  fixedScene: null,  // a scene shown instead of the live one (test hook)
   dirty: false,
   frozen: false,
   windowSeconds: 30,
@@ -275,7 +277,8 @@ function openStream() {
   if (state.es) state.es.close();
   // About 250 samples per simulated second whatever the speed (up to the
   // server's 2000 a second), so the plots keep their density in sim time.
-  const perSecond = Math.min(2000, Math.round(250 * Math.max(1, state.timeScale)));
+  const caps = state.streamCaps;
+  const perSecond = Math.min(caps.samples_per_s_max, Math.round(caps.samples_per_s_default * Math.max(1, state.timeScale)));
   const es = new EventSource(`/api/sessions/${state.id}/stream?samples_per_s=${perSecond}`);
   state.es = es;
   es.onmessage = onEvent;
@@ -325,6 +328,40 @@ async function createSession(params) {
   showParams();
 }
 
+// ---- the ship ----
+// The scene of the newest sample: its trail is the heading now and every
+// trail_spacing_s back, as the server's frames and usv-snapshot draw it.
+function liveScene(view) {
+  const l = state.latest, { trail_spacing_s: spacing, trail_count: count } = state.ship;
+  const trail = [];
+  for (let i = view.t.length - 1, next = l.t; i >= 0 && trail.length < count; i--) {
+    if (view.t[i] <= next + 1e-9) { trail.unshift(view.psi[i]); next -= spacing; }
+  }
+  return { psi: l.psi, psi_d: l.psi_d, rudder: l.u, rudder_command: l.q_tau, rudder_limit: state.params.rudder_limit, r: l.r, trail };
+}
+
+function showShip(scene) {
+  const canvas = $('ship');
+  const css = canvas.clientWidth || 360, dpr = window.devicePixelRatio || 1;
+  if (canvas.width !== Math.round(css * dpr)) {
+    canvas.width = Math.round(css * dpr);
+    canvas.height = Math.round(css * dpr);
+  }
+  const b = drawShip(canvas, state.ship, scene);
+  $('ro-psi').textContent = scene.psi.toFixed(2);
+  $('ro-psi-d').textContent = scene.psi_d.toFixed(2);
+  $('ro-rudder').textContent = scene.rudder.toFixed(2);
+  $('ro-limit').textContent = b.limit;
+  $('ro-saturated').hidden = !b.saturated;
+}
+
+// Test hook: show `scene` instead of the live ship (null: back to live).
+state.showScene = (scene) => {
+  state.fixedScene = scene;
+  if (scene) showShip(scene);
+  else state.dirty = true;
+};
+
 // ---- drawing, once per animation frame ----
 function frame() {
   requestAnimationFrame(frame);  // first: one bad frame must not end the loop
@@ -333,14 +370,7 @@ function frame() {
     state.dirty = false;
     const view = state.buffer.window(state.windowSeconds);
     if (!state.frozen) state.plots.update(view);
-    const limit = state.params.rudder_limit > 0 ? state.params.rudder_limit : DEFAULT_RUDDER_LIMIT;
-    const l = state.latest;
-    const trail = [];
-    for (let i = view.t.length - 1, next = l.t; i >= 0 && trail.length < 20; i--) {
-      if (view.t[i] <= next) { trail.unshift(view.psi[i]); next = view.t[i] - 0.1; }
-    }
-    drawShip($('ship'), { psi: l.psi, psi_d: l.psi_d, rudder: l.u, rudder_limit: limit,
-      saturated: Math.abs(l.q_tau) > limit, trail });
+    if (!state.fixedScene) showShip(liveScene(view));
     state.stats.frames++;
   }
   state.stats.busyMs += performance.now() - t0;
@@ -415,10 +445,18 @@ function enterFollowMode(id) {
 async function main() {
   const schema = await (await fetch('/api/schema')).json();
   state.order = schema.params;
+  state.ship = schema.ship;
+  state.streamCaps = schema.stream;
+  state.columns = schema.columns;
+  state.buffer = new SampleBuffer(schema.stream.fields);
+  const ts = $('time-scale');
+  for (const v of TIME_SCALES.filter((x) => x >= schema.time_scale.min && x <= schema.time_scale.max)) {
+    ts.append(new Option(`${v}×`, String(v), false, v === schema.time_scale.default));
+  }
   state.schema = Object.fromEntries(schema.params.map((r) => [r.key, r]));
   buildControls();
   wireButtons();
-  state.plots = new Plots(window.uPlot);
+  state.plots = new Plots(window.uPlot, schema.columns);
   const follow = new URLSearchParams(location.search).get('session');
   if (follow) {
     enterFollowMode(follow);

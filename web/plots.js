@@ -1,10 +1,12 @@
-// Sample buffer (typed-array columns, zero-copy windows) and the five uPlot charts.
-export const COLUMNS = ['t', 'psi', 'psi_d', 'q_psi', 'r', 'r_d', 'q_r', 'err', 'sigma_hat', 'f', 'tau', 'q_tau', 'tau_bar', 'u', 'alpha', 'omega'];
-
+// Sample buffer (typed-array columns, zero-copy windows) and the five uPlot
+// charts. The columns and their legends come from GET /api/schema; `err`
+// (psi - psi_d) is the one column derived here.
 export class SampleBuffer {
-  constructor(capacity = 40000) {
+  // `fields`: the stream's columns (schema.stream.fields).
+  constructor(fields, capacity = 40000) {
     this.capacity = capacity;
-    this.cols = Object.fromEntries(COLUMNS.map((c) => [c, new Float64Array(capacity * 2)]));
+    this.columns = [...fields, 'err'];
+    this.cols = Object.fromEntries(this.columns.map((c) => [c, new Float64Array(capacity * 2)]));
     this.start = 0;
     this.end = 0;
   }
@@ -17,7 +19,7 @@ export class SampleBuffer {
     if (this.end + n > this.cols.t.length) this.compact();
     for (let i = 0; i < n; i++) {
       const j = this.end++;
-      for (const c of COLUMNS) {
+      for (const c of this.columns) {
         if (c === 'err') continue;
         this.cols[c][j] = samples[c] ? samples[c][i] : NaN;
       }
@@ -28,7 +30,7 @@ export class SampleBuffer {
     if (this.length > this.capacity) this.start = this.end - this.capacity;
   }
   compact() {
-    for (const c of COLUMNS) this.cols[c].copyWithin(0, this.start, this.end);
+    for (const c of this.columns) this.cols[c].copyWithin(0, this.start, this.end);
     this.end -= this.start;
     this.start = 0;
   }
@@ -41,11 +43,11 @@ export class SampleBuffer {
       const mid = (lo + hi) >> 1;
       if (this.cols.t[mid] < tMin) lo = mid + 1; else hi = mid;
     }
-    return Object.fromEntries(COLUMNS.map((c) => [c, this.cols[c].subarray(lo, this.end)]));
+    return Object.fromEntries(this.columns.map((c) => [c, this.cols[c].subarray(lo, this.end)]));
   }
   toCsv() {
-    const rows = [COLUMNS.join(',')];
-    for (let j = this.start; j < this.end; j++) rows.push(COLUMNS.map((c) => this.cols[c][j]).join(','));
+    const rows = [this.columns.join(',')];
+    for (let j = this.start; j < this.end; j++) rows.push(this.columns.map((c) => this.cols[c][j]).join(','));
     return rows.join('\n') + '\n';
   }
 }
@@ -75,16 +77,22 @@ export function envelope(view, cols, buckets) {
   return out;
 }
 
+// Which columns each chart draws, in which colour (shown: false hides a series
+// until its legend entry is clicked).
 const PLOTS = [
-  { id: 'plot-heading', series: [['psi', 'ψ', '#e7edf5'], ['psi_d', 'ψd', '#3ddc84'], ['q_psi', 'Q(ψ)', '#ff9a2e']] },
-  { id: 'plot-rate', series: [['r', 'r', '#e7edf5'], ['r_d', 'rd', '#3ddc84'], ['q_r', 'Q(r)', '#ff9a2e']] },
-  { id: 'plot-error', series: [['err', 'ψ − ψd', '#ff9a2e']] },
-  { id: 'plot-eso', series: [['sigma_hat', 'σ̂', '#5ad7f0'], ['f', 'f (true)', '#e7edf5']] },
-  { id: 'plot-rudder', series: [['tau', 'τ', '#9fb0c6'], ['q_tau', 'Q(τ)', '#ff9a2e'], ['tau_bar', 'τ̄', '#3ddc84', false]] },
+  { id: 'plot-heading', series: [['psi', '#e7edf5'], ['psi_d', '#3ddc84'], ['q_psi', '#ff9a2e']] },
+  { id: 'plot-rate', series: [['r', '#e7edf5'], ['r_d', '#3ddc84'], ['q_r', '#ff9a2e']] },
+  { id: 'plot-error', series: [['err', '#ff9a2e']] },
+  { id: 'plot-eso', series: [['sigma_hat', '#5ad7f0'], ['f', '#e7edf5']] },
+  { id: 'plot-rudder', series: [['tau', '#9fb0c6'], ['q_tau', '#ff9a2e'], ['tau_bar', '#3ddc84', false]] },
 ];
+const DERIVED_LABELS = { err: 'ψ − ψd' };
 
 export class Plots {
-  constructor(uPlot) {
+  // `columns`: the schema's column table (name, unit, label, description).
+  constructor(uPlot, columns) {
+    const byName = Object.fromEntries(columns.map((c) => [c.name, c]));
+    const label = (name) => DERIVED_LABELS[name] || byName[name].label;
     this.charts = PLOTS.map((p) => {
       const el = document.getElementById(p.id);
       const opts = {
@@ -96,7 +104,7 @@ export class Plots {
           { stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, size: 60 },
         ],
         series: [{ label: 't', value: (u, v) => (v == null ? '–' : v.toFixed(3)) },
-          ...p.series.map(([, label, stroke, show]) => ({ label, stroke, width: 1, show: show !== false, points: { show: false },
+          ...p.series.map(([name, stroke, show]) => ({ label: label(name), stroke, width: 1, show: show !== false, points: { show: false },
             value: (u, v) => (v == null ? '–' : v.toPrecision(5)) }))],
         legend: { live: true },
         cursor: { drag: { x: false, y: false } },

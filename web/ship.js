@@ -1,110 +1,134 @@
-// The ship, top-down, on a 2D canvas: hull turned to psi, the desired-heading
-// marker, the rudder at Q(tau) (at its limit and marked when saturated), and a
-// short trail of past headings. Compass convention: 0 up, clockwise positive.
+// The ship, top-down, on a 2D canvas: the picture that GET /api/schema serves
+// under ship.picture (render/picture.hpp describes it and the OSMesa renderer
+// draws the same one), filled in for one scene. This file only follows the
+// picture's rules: frames, bindings and the seven shape kinds.
 const DEG = Math.PI / 180;
 
-export function drawShip(canvas, s) {
-  const ctx = canvas.getContext('2d');
-  const dpr = window.devicePixelRatio || 1;
-  const css = canvas.clientWidth || 360;
-  if (canvas.width !== Math.round(css * dpr)) {
-    canvas.width = Math.round(css * dpr);
-    canvas.height = Math.round(css * dpr);
-  }
-  const S = canvas.width, c = S / 2, R = 0.40 * S;
-  ctx.setTransform(1, 0, 0, 1, 0, 0);
-  ctx.fillStyle = '#0b2a4a';
-  ctx.fillRect(0, 0, S, S);
-  const polar = (deg, rho) => [c + rho * Math.sin(deg * DEG), c - rho * Math.cos(deg * DEG)];
+const rgba = (c, alpha = c[3]) => `rgba(${Math.round(c[0] * 255)}, ${Math.round(c[1] * 255)}, ${Math.round(c[2] * 255)}, ${alpha})`;
+const polar = (a, rho) => [rho * Math.sin(a * DEG), rho * Math.cos(a * DEG)];
+const clamp = (v, lo, hi) => Math.min(hi, Math.max(lo, v));
 
-  // Compass ring, ticks every 10 degrees, labels every 30.
-  ctx.strokeStyle = '#9fb3c8';
-  ctx.lineWidth = 0.012 * S;
-  ctx.beginPath();
-  ctx.arc(c, c, R, 0, 2 * Math.PI);
-  ctx.stroke();
-  ctx.fillStyle = '#cfd9e6';
-  ctx.font = `${Math.round(0.035 * S)}px system-ui, sans-serif`;
-  ctx.textAlign = 'center';
-  ctx.textBaseline = 'middle';
-  for (let d = 0; d < 360; d += 10) {
-    const major = d % 30 === 0;
-    const [x0, y0] = polar(d, R - (major ? 0.05 : 0.025) * S), [x1, y1] = polar(d, R);
-    ctx.strokeStyle = d === 0 ? '#f25a4d' : '#e6ecf3';
-    ctx.lineWidth = (major ? 0.007 : 0.0035) * S;
-    ctx.beginPath();
-    ctx.moveTo(x0, y0);
-    ctx.lineTo(x1, y1);
-    ctx.stroke();
-    if (major) {
-      const [tx, ty] = polar(d, R - 0.09 * S);
-      ctx.fillText(String(d > 180 ? d - 360 : d), tx, ty);
+// IEEE remainder, as C's remainder(): the quotient rounded half to even.
+function remainder(x, y) {
+  const n = x / y;
+  let q = Math.round(n);
+  if (Math.abs(n % 1) === 0.5) q = 2 * Math.round(n / 2);
+  return x - q * y;
+}
+
+// The bindings of render/picture.hpp for a scene
+// {psi, psi_d, rudder, rudder_command, rudder_limit, r, trail}.
+export function bind(s, defaultLimit) {
+  const limit = s.rudder_limit > 0 ? s.rudder_limit : defaultLimit;
+  const err = remainder(s.psi - s.psi_d, 360);
+  const mag = err === 0 ? 0 : clamp((Math.log10(Math.abs(err)) + 3) / 4, 0, 1);
+  return {
+    psi: s.psi,
+    psi_d: s.psi_d,
+    psi_error_end: s.psi_d + err,
+    turn_end: s.psi + clamp(2 * s.r, -90, 90),
+    rudder: clamp(s.rudder, -limit, limit),
+    needle: clamp(s.rudder / limit, -1, 1) * 90,
+    error_bar: (err < 0 ? -1 : 1) * mag,
+    limit,
+    saturated: s.rudder_command > limit || s.rudder_command < -limit,
+    command_side: s.rudder_command > 0 ? 1 : -1,
+  };
+}
+
+const value = (a, b) => (typeof a === 'number' ? a : a.scale * b[a.binding] + a.offset);
+
+export function drawShip(canvas, ship, scene) {
+  const pic = ship.picture;
+  const ctx = canvas.getContext('2d');
+  const w = canvas.width, h = canvas.height, S = Math.min(w, h);
+  const b = bind(scene, ship.rudder_limit_default);
+  ctx.setTransform(1, 0, 0, 1, 0, 0);
+  ctx.globalAlpha = 1;
+  ctx.fillStyle = rgba(pic.background);
+  ctx.fillRect(0, 0, w, h);
+
+  // Each frame: its root's origin in pixels, its origin in the root (units of S, y up), its turn.
+  const placed = {};
+  const rot = (x, y, t) => [x * Math.cos(t * DEG) + y * Math.sin(t * DEG), -x * Math.sin(t * DEG) + y * Math.cos(t * DEG)];
+  for (const f of pic.frames) {
+    if (!f.parent) {
+      placed[f.name] = { rx: f.origin[0] * w + f.origin[2] * S, ry: f.origin[1] * h + f.origin[3] * S, x: 0, y: 0, theta: 0 };
+    } else {
+      const p = placed[f.parent];
+      const [ax, ay] = rot(f.at[0], f.at[1], p.theta);
+      placed[f.name] = { rx: p.rx, ry: p.ry, x: p.x + ax, y: p.y + ay, theta: p.theta + value(f.rotate, b) };
     }
   }
 
-  // Trail of past headings.
-  const n = s.trail.length;
-  s.trail.forEach((psi, i) => {
-    const [x, y] = polar(psi, 0.93 * R);
-    ctx.fillStyle = `rgba(90, 215, 240, ${0.15 + 0.85 * (i + 1) / n})`;
-    ctx.beginPath();
-    ctx.arc(x, y, 0.007 * S, 0, 2 * Math.PI);
-    ctx.fill();
-  });
-
-  // Desired heading marker.
-  const [tx, ty] = polar(s.psi_d, R - 0.005 * S);
-  const [ax, ay] = polar(s.psi_d - 3.5, R + 0.06 * S), [bx, by] = polar(s.psi_d + 3.5, R + 0.06 * S);
-  ctx.fillStyle = '#3ddc84';
-  ctx.beginPath();
-  ctx.moveTo(tx, ty);
-  ctx.lineTo(ax, ay);
-  ctx.lineTo(bx, by);
-  ctx.closePath();
-  ctx.fill();
-
-  // Hull in the ship frame (x starboard, y forward, units of S).
-  ctx.save();
-  ctx.translate(c, c);
-  ctx.rotate(s.psi * DEG);
-  ctx.scale(S, -S);  // y forward = up on screen
-  const limit = s.rudder_limit;
-  const delta = Math.max(-limit, Math.min(limit, s.rudder));
-  ctx.strokeStyle = s.saturated ? '#f22626' : '#ff8c1a';
-  ctx.lineWidth = 0.018;
-  ctx.lineCap = 'round';
-  ctx.beginPath();
-  ctx.moveTo(0, -0.20);
-  ctx.lineTo(0.07 * Math.sin(delta * DEG), -0.20 - 0.07 * Math.cos(delta * DEG));
-  ctx.stroke();
-  ctx.fillStyle = '#e8e2d0';
-  ctx.strokeStyle = '#333a40';
-  ctx.lineWidth = 0.006;
-  ctx.beginPath();
-  [[0, 0.24], [0.05, 0.11], [0.05, -0.17], [0.04, -0.205], [-0.04, -0.205], [-0.05, -0.17], [-0.05, 0.11]]
-    .forEach(([x, y], i) => (i ? ctx.lineTo(x, y) : ctx.moveTo(x, y)));
-  ctx.closePath();
-  ctx.fill();
-  ctx.stroke();
-  ctx.fillStyle = '#8c99a8';
-  ctx.fillRect(-0.028, -0.11, 0.056, 0.09);
-  ctx.restore();
-
-  // Readouts.
-  ctx.textAlign = 'left';
-  ctx.font = `${Math.round(0.038 * S)}px system-ui, sans-serif`;
-  ctx.fillStyle = '#e7edf5';
-  ctx.fillText(`ψ ${s.psi.toFixed(2)}°`, 0.02 * S, 0.04 * S);
-  ctx.fillStyle = '#3ddc84';
-  ctx.fillText(`ψd ${s.psi_d.toFixed(2)}°`, 0.02 * S, 0.09 * S);
-  ctx.textAlign = 'right';
-  ctx.fillStyle = s.saturated ? '#ff5a5a' : '#ff9a2e';
-  ctx.fillText(`rudder ${s.rudder.toFixed(2)}°`, 0.98 * S, 0.04 * S);
-  if (s.saturated) {
-    ctx.font = `bold ${Math.round(0.045 * S)}px system-ui, sans-serif`;
-    ctx.fillText('SATURATED', 0.98 * S, 0.095 * S);
+  for (const e of pic.elements) {
+    if (e.show === 'saturated' && !b.saturated) continue;
+    const f = placed[e.frame];
+    const m = e.mirror ? b.command_side : 1;
+    const px = ([x, y]) => {
+      const [u, v] = rot(m * x, y, f.theta);
+      return [f.rx + S * (f.x + u), f.ry - S * (f.y + v)];
+    };
+    const color = pic.colors[b.saturated && e.color_saturated ? e.color_saturated : e.color];
+    ctx.fillStyle = rgba(color);
+    const fillPoly = (pts) => {
+      ctx.beginPath();
+      pts.forEach((p, i) => { const [x, y] = px(p); if (i) ctx.lineTo(x, y); else ctx.moveTo(x, y); });
+      ctx.closePath();
+      ctx.fill();
+    };
+    const line = (a, c, width) => {
+      const dx = c[0] - a[0], dy = c[1] - a[1], len = Math.hypot(dx, dy);
+      if (len <= 0) return;
+      const nx = -dy / len * width / 2, ny = dx / len * width / 2;
+      fillPoly([[a[0] + nx, a[1] + ny], [c[0] + nx, c[1] + ny], [c[0] - nx, c[1] - ny], [a[0] - nx, a[1] - ny]]);
+    };
+    const disk = (c, r) => {
+      const [x, y] = px(c);
+      ctx.beginPath();
+      ctx.arc(x, y, r * S, 0, 2 * Math.PI);
+      ctx.fill();
+    };
+    switch (e.kind) {
+      case 'polygon': fillPoly(e.points); break;
+      case 'line': line(e.points[0], e.points[1], e.width); break;
+      case 'disk': disk(e.points[0], e.radius); break;
+      case 'arc': {
+        const a0 = m * value(e.a0, b), a1 = m * value(e.a1, b);
+        const lo = Math.min(a0, a1), hi = Math.max(a0, a1);
+        if (hi - lo <= 1e-9) break;
+        const [cx, cy] = px([0, 0]);
+        const phi = (a) => (f.theta + a - 90) * DEG;  // compass -> canvas angle
+        ctx.beginPath();
+        ctx.arc(cx, cy, e.r1 * S, phi(lo), phi(hi), false);
+        ctx.arc(cx, cy, e.r0 * S, phi(hi), phi(lo), true);
+        ctx.closePath();
+        ctx.fill();
+        break;
+      }
+      case 'trail': {
+        const n = scene.trail.length;
+        scene.trail.forEach((psi, i) => {
+          ctx.fillStyle = rgba(color, e.alpha0 + e.alpha1 * (i + 1) / n);
+          disk(polar(psi, e.r0), e.radius);
+        });
+        break;
+      }
+      case 'gauge_ticks':
+        for (let d = 0; d <= b.limit + 1e-9; d += e.spacing) {
+          for (const sgn of [-1, 1]) {
+            const a = sgn * d / b.limit * 90;
+            line(polar(a, e.r0 - (d === 0 ? e.len0 : e.len1)), polar(a, e.r0), e.width);
+          }
+        }
+        break;
+      case 'bar': {
+        const len = value(e.value, b) * e.r0, hw = e.width / 2;
+        if (len !== 0) fillPoly([[0, -hw], [len, -hw], [len, hw], [0, hw]]);
+        break;
+      }
+      default: break;
+    }
   }
-  ctx.fillStyle = '#9fb0c6';
-  ctx.font = `${Math.round(0.032 * S)}px system-ui, sans-serif`;
-  ctx.fillText(`limit ±${limit}°`, 0.98 * S, 0.96 * S);
+  return b;
 }

@@ -3,8 +3,9 @@
 //   USV_SERVER=build/bin/usv-server USV_WEB=web node --test tests/web/
 import { after, afterEach, before, describe, it } from 'node:test';
 import assert from 'node:assert/strict';
-import { spawn } from 'node:child_process';
-import { mkdirSync, writeFileSync } from 'node:fs';
+import { execFileSync, spawn } from 'node:child_process';
+import { mkdirSync, mkdtempSync, rmSync, writeFileSync } from 'node:fs';
+import os from 'node:os';
 import { createRequire } from 'node:module';
 import path from 'node:path';
 
@@ -12,6 +13,7 @@ const root = path.resolve(path.dirname(new URL(import.meta.url).pathname), '../.
 const web = path.resolve(process.env.USV_WEB || path.join(root, 'web'));
 const serverBin = path.resolve(process.env.USV_SERVER || path.join(root, 'build/bin/usv-server'));
 const artifacts = process.env.USV_ARTIFACTS || path.join(root, 'test-artifacts');
+const snapshotBin = path.resolve(process.env.USV_SNAPSHOT || path.join(root, 'build/bin/usv-snapshot'));
 const { chromium } = createRequire(path.join(web, 'package.json'))('playwright-core');
 
 let server, port, base, browser;
@@ -215,6 +217,63 @@ describe('dashboard', () => {
     assert.ok(points > 500, `the plots draw the window (${points} points after min/max reduction)`);
     assert.ok(busy > 0 && busy < 1);  // measured; the figure itself goes to docs/BENCHMARKS.md
     await page.close();
+  });
+
+  // The dashboard's canvas and the OSMesa renderer draw one picture (served
+  // by the schema). Anti-aliasing differs (canvas coverage against 4x MSAA),
+  // so a pixel counts as different when a channel is off by more than
+  // SHIP_TOLERANCE, and at most SHIP_MAX_FRACTION of the pixels may be.
+  const SHIP_TOLERANCE = 64;        // of 255
+  const SHIP_MAX_FRACTION = 0.001;  // of the canvas
+  it('draws the same ship as usv-snapshot, and a 2 degree change of heading or rudder is told apart', async () => {
+    const { page, errors } = await openPage(`${base}/`);
+    const dir = mkdtempSync(path.join(os.tmpdir(), 'usv-ship-'));
+    const scene = { psi: 30, psi_d: 41, rudder: 12, rudder_command: 12, rudder_limit: 35, r: 3,
+      trail: [18, 19.5, 21, 22.5, 24, 25.5, 27, 28.5, 30] };
+    const canvasPng = async (sc) => {
+      const url = await page.evaluate((s) => {
+        window.__usv.showScene(s);
+        return document.getElementById('ship').toDataURL('image/png');
+      }, sc);
+      return Buffer.from(url.slice(url.indexOf(',') + 1), 'base64');
+    };
+    // Pixels beyond the tolerance between the canvas drawing of `drawn` and
+    // usv-snapshot's rendering of `scene`.
+    let size;
+    const differing = async (drawn) => {
+      writeFileSync(path.join(dir, 'scene.png'), await canvasPng(drawn));
+      size = await page.evaluate(() => [document.getElementById('ship').width, document.getElementById('ship').height]);
+      writeFileSync(path.join(dir, 'scene.json'), JSON.stringify(scene));
+      let out;
+      try {
+        out = execFileSync(snapshotBin, ['--scene', path.join(dir, 'scene.json'), '--size', `${size[0]}x${size[1]}`,
+        '--compare', dir, '--tolerance', String(SHIP_TOLERANCE), '--max-diff-pixels', '1000000000', '--out', path.join(dir, 'out')],
+        { env: { ...process.env, GALLIUM_DRIVER: 'llvmpipe' }, stdio: ['ignore', 'pipe', 'pipe'] }).toString();
+      } catch (e) {
+        throw new Error(`usv-snapshot failed: ${e.stdout}${e.stderr}`);
+      }
+      const m = out.match(/\((\d+) pixels beyond tolerance\)/);
+      assert.ok(m, out);
+      return Number(m[1]) / (size[0] * size[1]);
+    };
+    try {
+      const heading = await differing({ ...scene, psi: scene.psi + 2 });
+      const rudder = await differing({ ...scene, rudder: scene.rudder + 2, rudder_command: scene.rudder_command + 2 });
+      const same = await differing(scene);  // last: its files stay for a look
+      const result = { size, tolerance: SHIP_TOLERANCE, max_fraction: SHIP_MAX_FRACTION, same, heading_plus_2: heading, rudder_plus_2: rudder };
+      console.log('ship comparison:', JSON.stringify(result));
+      writeFileSync(path.join(artifacts, 'ship-compare.json'), JSON.stringify(result, null, 2) + '\n');
+      assert.ok(same <= SHIP_MAX_FRACTION, `the same scene differs in ${same} of the pixels`);
+      assert.ok(heading > SHIP_MAX_FRACTION, `2 degrees of heading differ in only ${heading}`);
+      assert.ok(rudder > SHIP_MAX_FRACTION, `2 degrees of rudder differ in only ${rudder}`);
+      // Back to the live ship.
+      await page.evaluate(() => window.__usv.showScene(null));
+      assert.deepEqual(errors, []);
+    } finally {
+      if (process.env.USV_KEEP_SHIP_DIR) console.log('ship files kept in', dir);
+      else rmSync(dir, { recursive: true, force: true });
+      await page.close();
+    }
   });
 
   it('reconnects by itself after a server restart and says so meanwhile', async () => {
