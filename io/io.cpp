@@ -2,7 +2,6 @@
 
 #include "render/picture.hpp"
 
-#include <array>
 #include <cmath>
 #include <set>
 

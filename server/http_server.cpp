@@ -4,7 +4,6 @@
 #include <httplib.h>
 
 #include <atomic>
-#include <cmath>
 #include <filesystem>
 
 #include "io/io.hpp"

@@ -1,6 +1,6 @@
 // The blocks of the quantized heading loop, each written like its equation.
-// Equation numbers are those of the paper (../shared/paper/paper.md), read as
-// NOTES.md states them. Units: psi in deg, r in deg/s, rudder in deg, t in s.
+// Equation numbers are the paper's, as docs/MODEL.md states each of them.
+// Units: psi in deg, r in deg/s, rudder in deg, t in s.
 #pragma once
 
 #include <cmath>
@@ -35,7 +35,7 @@ struct NorrbinModel {
 };
 
 // Disturbance omega(t) = bias + amp sin(2 pi t / period) (the paper leaves it
-// unspecified; NOTES.md: zero by default).
+// unspecified; docs/MODEL.md: zero by default).
 struct Disturbance {
   double bias;
   double amp;

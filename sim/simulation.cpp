@@ -33,7 +33,7 @@ struct StepSize {
 //   x+ = x + h/6 (k1 + 2 k2 + 2 k3 + k4).
 // Over one sample period the plant, the filters and the observers are
 // decoupled (everything they exchange is held), so stepping each block with
-// its own RK4 gives bit for bit the joint RK4 step of NOTES.md, with small
+// its own RK4 gives bit for bit the joint RK4 step of docs/MODEL.md, with small
 // states that stay in registers.
 template <std::size_t N, class S, class F>
 Vec<N, S> rk4_step(const F& f, double t, const StepSize& h, const Vec<N, S>& x) {
@@ -84,7 +84,7 @@ Simulation::Simulation(const Params& params)
   sample_.k = 0;
   sample_.psi = params.psi0;
   sample_.r = params.r0;
-  // ESO states start at zero (NOTES.md): the peaking transient is real.
+  // ESO states start at zero (docs/MODEL.md): the peaking transient is real.
   designs_[1] = designs_[2] = designs_[3] = Pair::Zero();
   // Filter initial condition alpha(0) = xbar2(0) (eqs. 6, 16).
   const Reference ref = reference(params_.scenario, 0.0);

@@ -1,4 +1,4 @@
-// The sampled-data quantized heading loop (NOTES.md, "Discretization").
+// The sampled-data quantized heading loop (docs/MODEL.md, "The sampled-data loop").
 //
 // A Simulation owns every value that changes during a run; the parameters are
 // the only input. Per sample k, at t_k = k dt, step() reads in block-diagram order:

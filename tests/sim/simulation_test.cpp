@@ -175,7 +175,7 @@ TEST(SimulationTest, EsoEstimatesTheDisturbanceInClosedLoop) {
 
 TEST(SimulationTest, DivergenceIsReportedAndKeepsTheLastFiniteSample) {
   Params p;
-  p.dt = 0.01;  // NOTES.md: h = 1e-2 is unstable for the paper's gains
+  p.dt = 0.01;  // docs/MODEL.md: h = 1e-2 is unstable for the paper's gains
   Simulation sim(p);
   while (sim.status() == RunStatus::kRunning && sim.sample().k < sim.total_steps()) sim.step();
   ASSERT_EQ(sim.status(), RunStatus::kDiverged);
