@@ -160,7 +160,7 @@ json summary_to_json(const Params& p, const RunResult& r) {
   if (r.status == RunStatus::kDiverged) j["reason"] = r.divergence_reason;
   const Lemma2 l2 = lemma2_constants();
   json P = json::array();
-  for (int i = 0; i < 3; ++i) P.push_back({l2.P(i, 0), l2.P(i, 1), l2.P(i, 2)});
+  for (const auto& row : l2.P) P.push_back(row);
   j["lemma2_P"] = P;
   j["lemma2_norm_PB"] = l2.norm_PB;
   j["params"] = params_to_json(p);

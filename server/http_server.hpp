@@ -1,5 +1,5 @@
 // The HTTP API over the session manager. cpp-httplib stays inside
-// http_server.cpp (its <resolv.h> breaks Eigen when included first).
+// http_server.cpp, so that nothing else depends on its headers.
 #pragma once
 
 #include <chrono>

@@ -5,4 +5,5 @@ add_library(usv_sim
   simulation.cpp
   lyapunov.cpp)
 target_include_directories(usv_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(usv_sim PUBLIC Eigen3::Eigen PRIVATE usv_options)
+# Eigen stays private: no header other modules include uses it.
+target_link_libraries(usv_sim PRIVATE Eigen3::Eigen usv_options)

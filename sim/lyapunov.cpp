@@ -30,9 +30,12 @@ Eigen::Matrix3d solve_lyapunov(const Eigen::Matrix3d& A, const Eigen::Matrix3d& 
 
 Lemma2 lemma2_constants() {
   const Eigen::Matrix3d Q = Eigen::Matrix3d::Identity();
-  Lemma2 l;
-  l.P = solve_lyapunov(eso_error_matrix(), Q);
-  l.norm_PB = (l.P * eso_error_input()).norm();
+  const Eigen::Matrix3d P = solve_lyapunov(eso_error_matrix(), Q);
+  Lemma2 l{};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) l.P[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = P(i, j);
+  }
+  l.norm_PB = (P * eso_error_input()).norm();
   l.lambda_min_Q = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(Q).eigenvalues().minCoeff();
   return l;
 }

@@ -1,7 +1,10 @@
-// Lemma 2: the ESO error dynamics eps theta' = A theta + eps B f' (eq. 29).
+// Lemma 2: the ESO error dynamics eps theta' = A theta + eps B f' (eq. 29),
+// with Eigen. Included by .cpp files only: other headers use sim/lemma2.hpp.
 #pragma once
 
 #include <Eigen/Dense>
+
+#include "sim/lemma2.hpp"
 
 namespace usv {
 
@@ -12,17 +15,5 @@ Eigen::Vector3d eso_error_input();
 // Solves the Lyapunov equation A^T P + P A + Q = 0 (eq. 30) for P, by the
 // Kronecker form (I (x) A^T + A^T (x) I) vec(P) = -vec(Q). A must be Hurwitz.
 Eigen::Matrix3d solve_lyapunov(const Eigen::Matrix3d& A, const Eigen::Matrix3d& Q);
-
-// The constants of the ultimate bound (eq. 33) with Q = I:
-//   ||theta|| <= 2 eps ||P B|| f* / lambda_min(Q).
-struct Lemma2 {
-  Eigen::Matrix3d P;
-  double norm_PB;
-  double lambda_min_Q;
-
-  double bound(double eps, double f_star) const { return 2.0 * eps * norm_PB * f_star / lambda_min_Q; }
-};
-
-Lemma2 lemma2_constants();
 
 }  // namespace usv

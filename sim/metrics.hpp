@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "sim/blocks.hpp"
-#include "sim/lyapunov.hpp"
+#include "sim/lemma2.hpp"
 #include "sim/params.hpp"
 #include "sim/sample.hpp"
 

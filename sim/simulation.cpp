@@ -15,6 +15,17 @@ using Vec = std::array<S, N>;
 
 using Pair = Eigen::Array2d;  // lane 0: quantized design, lane 1: shadow
 
+// Simulation's Lanes hold a Pair's two doubles, 16-byte aligned: loading and
+// storing them is one aligned vector move each way.
+template <class Lanes>
+Pair load(const Lanes& s) {
+  return Eigen::Map<const Pair, Eigen::Aligned16>(s.lane);
+}
+template <class Lanes>
+void store(Lanes& s, const Pair& v) {
+  Eigen::Map<Pair, Eigen::Aligned16>(s.lane) = v;
+}
+
 // x + c k, elementwise.
 template <std::size_t N, class S>
 Vec<N, S> axpy(const Vec<N, S>& x, double c, const Vec<N, S>& k) {
@@ -85,11 +96,11 @@ Simulation::Simulation(const Params& params)
   sample_.psi = params.psi0;
   sample_.r = params.r0;
   // ESO states start at zero (docs/MODEL.md): the peaking transient is real.
-  designs_[1] = designs_[2] = designs_[3] = Pair::Zero();
+  for (std::size_t i = 1; i < 4; ++i) store(designs_[i], Pair::Zero());
   // Filter initial condition alpha(0) = xbar2(0) (eqs. 6, 16).
   const Reference ref = reference(params_.scenario, 0.0);
-  designs_[0] = -gains_.c1 * (Pair(quantize(sample_.psi, params_.chi), sample_.psi) - ref.x1d) +
-                ref.x1d_dot;
+  store(designs_[0], -gains_.c1 * (Pair(quantize(sample_.psi, params_.chi), sample_.psi) - ref.x1d) +
+                         ref.x1d_dot);
   compute_sample();
   u_prev_ = sample_.u;
   metrics_.add(sample_, params_, model_.b);
@@ -117,10 +128,10 @@ void Simulation::compute_sample() {
   const Reference ref = reference(p.scenario, s.t);
   s.psi_d = ref.x1d;
   s.r_d = ref.x1d_dot;
-  const Pair& alpha = designs_[0];
-  const Pair& z1 = designs_[1];
-  const Pair& z2 = designs_[2];
-  const Pair& sigma_hat = designs_[3];
+  const Pair alpha = load(designs_[0]);
+  const Pair z1 = load(designs_[1]);
+  const Pair z2 = load(designs_[2]);
+  const Pair sigma_hat = load(designs_[3]);
   s.alpha = alpha[0];
   s.z1 = z1[0];
   s.z2 = z2[0];
@@ -160,9 +171,9 @@ void Simulation::compute_sample() {
 
   // Held over the period: the ESO is fed b tau (or b Q(tau), option
   // eso_input), its shadow b tau_bar (eqs. 17, 11).
-  held_.xbar2 = c.xbar2;
-  held_.y = psi_m;
-  held_.b_tau = model_.b * Pair(p.eso_input == EsoInput::kQTau ? u : s.tau, s.tau_bar);
+  store(held_.xbar2, c.xbar2);
+  store(held_.y, psi_m);
+  store(held_.b_tau, model_.b * Pair(p.eso_input == EsoInput::kQTau ? u : s.tau, s.tau_bar));
 
   s.omega = omega_(s.t);
   s.f = model_.f(s.r, s.omega);
@@ -175,8 +186,9 @@ void Simulation::step() {
   const StepSize h(params_.dt);
   // 4. Advance every block over [t_k, t_k + h) with the sampled values held.
   const Vec<2> plant = advance_plant(model_, omega_, s.u, s.t, h, {s.psi, s.r});
-  const Vec<4, Pair> d = advance_designs(gains_.inv_varsigma, eso_gains_, held_.xbar2, held_.y,
-                                         held_.b_tau, h, designs_);
+  const Vec<4, Pair> d =
+      advance_designs(gains_.inv_varsigma, eso_gains_, load(held_.xbar2), load(held_.y), load(held_.b_tau), h,
+                      {load(designs_[0]), load(designs_[1]), load(designs_[2]), load(designs_[3])});
 
   // A run that diverges says so and keeps its last finite sample.
   // !(|x| <= limit) is also true for NaN and infinity. The sum of magnitudes
@@ -201,7 +213,7 @@ void Simulation::step() {
   u_prev_ = s.u;
   sample_.psi = plant[0];
   sample_.r = plant[1];
-  designs_ = d;
+  for (std::size_t i = 0; i < 4; ++i) store(designs_[i], d[i]);
 
   // With every state bounded by kDivergenceLimit, every derived value of the
   // sample is finite too, so no non-finite number reaches a sample.

@@ -15,10 +15,7 @@
 #include <array>
 #include <string>
 
-#include <Eigen/Core>
-
 #include "sim/blocks.hpp"
-#include "sim/lyapunov.hpp"
 #include "sim/metrics.hpp"
 #include "sim/params.hpp"
 #include "sim/sample.hpp"
@@ -65,15 +62,19 @@ class Simulation {
   // The quantized design (eqs. 13-18) and its shadow, the auxiliary design on
   // the true states (eqs. 4-12), apply the same filter and observer equations
   // to different inputs, so they are stepped side by side as the two lanes of
-  // a Pair: lane 0 the quantized design, lane 1 the shadow. Each lane does
-  // exactly the arithmetic of the scalar equations.
-  using Pair = Eigen::Array2d;
+  // an Eigen::Array2d in simulation.cpp: lane 0 the quantized design, lane 1
+  // the shadow. Each lane does exactly the arithmetic of the scalar equations.
+  // Here they are kept as the same 16-byte-aligned pair of doubles, so that
+  // this header needs no Eigen (and include order stops mattering).
+  struct alignas(16) Lanes {
+    double lane[2];
+  };
   // Filter and ESO states of both designs: alpha, z1, z2, z3 = sigma_hat.
-  std::array<Pair, 4> designs_{};
+  std::array<Lanes, 4> designs_{};
   // What the designs hold over the current sample period (eqs. 16-17, 6, 11):
   // the filter input xbar2, the measured heading y and the command term b tau.
   struct DesignInputs {
-    Pair xbar2, y, b_tau;
+    Lanes xbar2, y, b_tau;
   } held_{};
   double u_prev_ = 0;  // last applied rudder, for the rate limit
 

@@ -9,11 +9,12 @@
 #include <thread>
 #include <vector>
 
+// httplib.h first, on purpose: its <resolv.h> defines _res, which breaks
+// Eigen, and no header of the project's includes Eigen any more.
+#include <httplib.h>
 #include <nlohmann/json.hpp>
 
 #include "server/http_server.hpp"
-// httplib.h after everything that includes Eigen (its <resolv.h> defines _res).
-#include <httplib.h>
 
 namespace usv::server::testing {
 
