@@ -75,7 +75,7 @@ Parsed parse(int argc, const char* const* argv, std::span<const Flag> own_flags)
       out.errors.push_back({name, "unknown flag --" + name});
       continue;
     }
-    if (own != nullptr && !own->takes_value) {
+    if (own != nullptr && !own->takes_value()) {
       if (has_value) {
         out.errors.push_back({name, "--" + name + " takes no value"});
       } else {
@@ -125,6 +125,31 @@ Parsed parse(int argc, const char* const* argv, std::span<const Flag> own_flags)
   }
   if (out.errors.empty()) out.errors = validate(p);
   out.params = p;
+  return out;
+}
+
+std::string flags_help(std::span<const Flag> flags) {
+  constexpr std::size_t kColumn = 22;
+  std::string out;
+  for (const Flag& f : flags) {
+    std::string head = "  --";
+    head.append(f.name);
+    if (f.takes_value()) head.append(" ").append(f.value);
+    if (head.size() + 1 < kColumn) {
+      head.append(kColumn - head.size(), ' ');
+    } else {
+      head.append("\n").append(kColumn, ' ');
+    }
+    out += head;
+    for (char c : f.help) {
+      if (c == '\n') {
+        out.append("\n").append(kColumn, ' ');
+      } else {
+        out += c;
+      }
+    }
+    out += '\n';
+  }
   return out;
 }
 

@@ -14,10 +14,13 @@
 
 namespace usv::cli {
 
-// One of a program's own flags (not a table parameter).
+// One of a program's own flags (not a table parameter): the one place that
+// names it, says whether it takes a value, and explains it for --help.
 struct Flag {
-  std::string_view name;  // without the leading --
-  bool takes_value;
+  std::string_view name;   // without the leading --
+  std::string_view value;  // the value's placeholder in --help; empty: takes no value
+  std::string_view help;
+  bool takes_value() const { return !value.empty(); }
 };
 
 struct Parsed {
@@ -31,6 +34,9 @@ Parsed parse(int argc, const char* const* argv, std::span<const Flag> own_flags)
 
 // Help text for every table parameter, generated from the table.
 std::string params_help();
+// Help text for a program's own flags, one aligned line each (help text may
+// hold further lines, indented to match).
+std::string flags_help(std::span<const Flag> flags);
 
 // Prints each problem as "PROGRAM: message", then "PROGRAM: <consequence>
 // (see --help)"; returns 2, the exit status for bad input.

@@ -16,26 +16,21 @@ namespace {
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 6> kFlags = {{{"host", true},
-                                              {"port", true},
-                                              {"web", true},
-                                              {"max-sessions", true},
-                                              {"max-streams", true},
-                                              {"idle-timeout", true}}};
+constexpr std::array<cli::Flag, 6> kFlags = {{
+    {"host", "ADDR", "address to listen on (default 127.0.0.1)"},
+    {"port", "N", "0..65535, 0 for any free port (default 8080)"},
+    {"web", "DIR", "the dashboard's folder (default " USV_DEFAULT_WEB_DIR ")"},
+    {"max-sessions", "N", "1..10000 (default 256)"},
+    {"max-streams", "N", "1..4000 (default 256)"},
+    {"idle-timeout", "S", "seconds before an unused session is reclaimed, 1..86400 (default 300)"},
+}};
 
 void print_help() {
   std::cout << "usage: usv-server [--host 127.0.0.1] [--port 8080] [--web DIR] [--max-sessions N]\n"
                "                  [--max-streams N] [--idle-timeout S] [--<key> <value> ...] [--config FILE.json]\n\n"
                "Serves the dashboard and the API under /api; runs until SIGINT/SIGTERM.\n"
-               "  --host ADDR         address to listen on (default 127.0.0.1)\n"
-               "  --port N            0..65535, 0 for any free port (default 8080)\n"
-               "  --web DIR           the dashboard's folder (default: "
-            << USV_DEFAULT_WEB_DIR
-            << ")\n"
-               "  --max-sessions N    1..10000 (default 256)\n"
-               "  --max-streams N     1..4000 (default 256)\n"
-               "  --idle-timeout S    seconds before an unused session is reclaimed, 1..86400 (default 300)\n\n"
-               "Parameters (the defaults of every new session; also keys of --config FILE.json):\n"
+            << cli::flags_help(kFlags)
+            << "\nParameters (the defaults of every new session; also keys of --config FILE.json):\n"
             << cli::params_help();
 }
 

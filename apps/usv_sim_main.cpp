@@ -22,8 +22,13 @@ namespace io = usv::io;
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 5> kFlags = {
-    {{"csv", true}, {"every", true}, {"summary", true}, {"sweep", true}, {"threads", true}}};
+constexpr std::array<cli::Flag, 5> kFlags = {{
+    {"csv", "FILE|-", "one row per recorded sample (row k: t_k = k dt)"},
+    {"every", "N", "record samples k = 0, N, 2N, ... (default 1)"},
+    {"summary", "FILE|-", "one JSON object of run metrics"},
+    {"sweep", "K=A:B:N", "N runs with K from A to B inclusive; CSV summary rows to stdout"},
+    {"threads", "N", "sweep worker threads (default: all cores)"},
+}};
 
 void print_help() {
   std::cout << "usage: usv-sim [--<key> <value> ...] [--config FILE.json] [--csv FILE|-]\n"
@@ -31,12 +36,7 @@ void print_help() {
                "               [--threads N]\n\n"
                "Simulates the quantized ESO/DSC heading controller on the Norrbin ship model.\n\n"
                "Output:\n"
-               "  --csv FILE|-      one row per recorded sample (row k: t_k = k dt)\n"
-               "  --every N         record samples k = 0, N, 2N, ... (default 1)\n"
-               "  --summary FILE|-  one JSON object of run metrics\n"
-               "  --sweep K=A:B:N   N runs with K from A to B inclusive; CSV summary rows to stdout\n"
-               "  --threads N       sweep worker threads (default: all cores)\n\n"
-               "Parameters (also accepted as keys of --config FILE.json):\n"
+            << cli::flags_help(kFlags) << "\nParameters (also accepted as keys of --config FILE.json):\n"
             << cli::params_help();
 }
 

@@ -23,33 +23,28 @@ using usv::ParamError;
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 8> kFlags = {{{"at", true},
-                                              {"scene", true},
-                                              {"size", true},
-                                              {"out", true},
-                                              {"compare", true},
-                                              {"tolerance", true},
-                                              {"max-diff-pixels", true},
-                                              {"update", false}}};
+constexpr std::array<cli::Flag, 8> kFlags = {{
+    {"at", "T1,T2,...", "sim times to render (the sample k = round(T/dt) of each)"},
+    {"scene", "FILE", "render one given state instead of a run, to DIR/scene.png: a JSON\n"
+                      "object with psi, psi_d, rudder, rudder_command, rudder_limit, r (deg,\n"
+                      "deg/s) and trail (headings, oldest first); missing keys are 0 (limit 35)"},
+    {"size", "WxH", "image size, 16..4096 a side (default 640x480)"},
+    {"out", "DIR", "where frames go (default snapshot-out)"},
+    {"compare", "DIR", "compare with DIR's golden frames: exit 0 if every frame matches,\n"
+                       "1 otherwise; OUT gets each failing frame and a -diff.png"},
+    {"tolerance", "N", "largest per-channel difference that still matches (default 2)"},
+    {"max-diff-pixels", "M", "pixels allowed beyond the tolerance (default 0)"},
+    {"update", "", "with --compare: rewrite the golden set instead"},
+}};
 
 void print_help() {
   std::cout << "usage: usv-snapshot [--<key> <value> ...] [--config FILE.json] --at T1,T2,...\n"
                "                    [--size WxH] [--out DIR]\n"
                "       usv-snapshot --scene SCENE.json [--size WxH] [--out DIR]\n"
                "                    [--compare GOLDEN_DIR [--tolerance N] [--max-diff-pixels M] [--update]]\n\n"
-               "Renders the ship at each sim time T (the sample k = round(T/dt)) to DIR/t_T.png and\n"
-               "writes DIR/manifest.json (parameters, times, renderer strings).\n"
-               "  --scene FILE        render one given state instead of a run, to DIR/scene.png: a JSON\n"
-               "                      object with psi, psi_d, rudder, rudder_command, rudder_limit, r (deg,\n"
-               "                      deg/s) and trail (headings, oldest first); missing keys are 0 (limit 35)\n"
-               "  --size WxH          image size, 16..4096 a side (default 640x480)\n"
-               "  --out DIR           where frames go (default snapshot-out)\n"
-               "  --compare DIR       compare with DIR's golden frames: exit 0 if every frame matches,\n"
-               "                      1 otherwise; OUT gets each failing frame and a -diff.png\n"
-               "  --tolerance N       largest per-channel difference that still matches (default 2)\n"
-               "  --max-diff-pixels M pixels allowed beyond the tolerance (default 0)\n"
-               "  --update            with --compare: rewrite the golden set instead\n\n"
-               "Parameters:\n"
+               "Renders the ship at each sim time T to DIR/t_T.png and writes DIR/manifest.json\n"
+               "(parameters, times, renderer strings).\n"
+            << cli::flags_help(kFlags) << "\nParameters:\n"
             << cli::params_help();
 }
 

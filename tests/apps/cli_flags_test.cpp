@@ -10,7 +10,7 @@
 namespace usv::cli {
 namespace {
 
-constexpr std::array<Flag, 2> kFlags = {{{"csv", true}, {"update", false}}};
+constexpr std::array<Flag, 2> kFlags = {{{"csv", "FILE", "where rows go"}, {"update", "", "rewrite\nthe goldens"}}};
 
 template <std::size_t N>
 Parsed run(const char* const (&argv)[N]) {
@@ -66,6 +66,13 @@ TEST(CliFlagsTest, HelpListsEveryTableKey) {
   for (const ParamSpec& spec : param_table()) {
     EXPECT_NE(help.find("--" + std::string(spec.key) + " "), std::string::npos) << spec.key;
   }
+}
+
+TEST(CliFlagsTest, FlagsHelpAlignsEveryFlagAndItsFurtherLines) {
+  EXPECT_EQ(flags_help(kFlags),
+            "  --csv FILE          where rows go\n"
+            "  --update            rewrite\n"
+            "                      the goldens\n");
 }
 
 TEST(CliFlagsTest, WholeNumbersMustBeWholeAndInRange) {

@@ -41,6 +41,44 @@ TEST(HttpServerTest, HealthAndSchemaDescribeTheServer) {
   EXPECT_TRUE(found_chi);
 }
 
+TEST(HttpServerTest, TheServersDefaultsStartEverySessionAndTheSchemaSaysSo) {
+  ServerOptions o = test_options();
+  o.defaults.chi = 0.01;
+  o.defaults.c1 = 2.5;
+  TestServer s(o);
+  const Created plain = create_session(s);
+  EXPECT_EQ(plain.body["params"]["chi"], 0.01);
+  EXPECT_EQ(plain.body["params"]["c1"], 2.5);
+  const Created own = create_session(s, R"({"chi": 0.002})");
+  EXPECT_EQ(own.body["params"]["chi"], 0.002);  // the request's keys win
+  EXPECT_EQ(own.body["params"]["c1"], 2.5);
+  for (const json& row : get_json(s, "/api/schema")["params"]) {
+    if (row["key"] == "chi") {
+      EXPECT_EQ(row["default"], 0.01);
+    }
+  }
+}
+
+TEST(HttpServerTest, SchemaServesTheColumnsTheLimitsAndTheShip) {
+  TestServer s;
+  const json schema = get_json(s, "/api/schema");
+  ASSERT_EQ(schema["columns"].size(), kSampleColumns.size());
+  EXPECT_EQ(schema["stream"]["fields"].size(), kStreamColumnCount);
+  EXPECT_EQ(schema["stream"]["samples_per_s_max"], 2000);
+  EXPECT_EQ(schema["time_scale"]["min"], 0.1);
+  EXPECT_EQ(schema["time_scale"]["max"], 50);
+  EXPECT_EQ(schema["ship"]["rudder_limit_default"], 35);
+  EXPECT_EQ(schema["ship"]["trail_count"], 20);
+  EXPECT_FALSE(schema["ship"]["picture"]["elements"].empty());
+  // Every streamed field is a column of the table, and a stream event carries exactly those.
+  const Created c = create_session(s);
+  SseReader reader(s, "/api/sessions/" + c.id + "/stream");
+  SseReader::Event ev;
+  ASSERT_TRUE(reader.wait_for([](const json& e) { return !e["samples"]["k"].empty(); }, 3000ms, &ev));
+  for (const json& f : schema["stream"]["fields"]) EXPECT_TRUE(ev.data["samples"].contains(f.get<std::string>())) << f;
+  EXPECT_EQ(ev.data["samples"].size(), kStreamColumnCount + 1);  // and k
+}
+
 TEST(HttpServerTest, CreateAnswersIdTokenAndParamsAndListHidesTokens) {
   TestServer s;
   const Created c = create_session(s, R"({"label": "teacher", "chi": 0.01})");
