@@ -27,7 +27,8 @@ constexpr std::array<cli::Flag, 8> kFlags = {{
     {"at", "T1,T2,...", "sim times to render (the sample k = round(T/dt) of each)"},
     {"scene", "FILE", "render one given state instead of a run, to DIR/scene.png: a JSON\n"
                       "object with psi, psi_d, rudder, rudder_command, rudder_limit, r (deg,\n"
-                      "deg/s) and trail (headings, oldest first); missing keys are 0 (limit 35)"},
+                      "deg/s) and trail (headings, oldest first); a missing key keeps the\n"
+                      "default (0; the rudder limit: the default range)"},
     {"size", "WxH", "image size, 16..4096 a side (default 640x480)"},
     {"out", "DIR", "where frames go (default snapshot-out)"},
     {"compare", "DIR", "compare with DIR's golden frames: exit 0 if every frame matches,\n"

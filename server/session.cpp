@@ -114,7 +114,8 @@ std::vector<ParamError> Session::patch_params(const std::function<std::vector<Pa
 ControlResult Session::control(Action action, std::optional<double> time_scale, Clock::time_point now) {
   std::lock_guard lock(m_);
   if (time_scale && (!std::isfinite(*time_scale) || *time_scale < kMinTimeScale || *time_scale > kMaxTimeScale)) {
-    return {400, "time_scale must be a number from 0.1 to 50.", "time_scale"};
+    return {400, "time_scale must be a number from " + format_number(kMinTimeScale) + " to " + format_number(kMaxTimeScale) + ".",
+            "time_scale"};
   }
   if (time_scale) {
     time_scale_ = *time_scale;
