@@ -120,8 +120,12 @@ Parsed parse(int argc, const char* const* argv, std::span<const Flag> own_flags)
     }
     if (!out.errors.empty()) return out;
   }
-  for (const auto& [key, value] : table_flags) {
-    if (auto e = set_param_from_text(p, key, value)) out.errors.push_back(*e);
+  // Rows that set other keys (--chi) first: a per-channel flag beside them wins.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const auto& [key, value] : table_flags) {
+      if (apply_pass(key) != pass) continue;
+      if (auto e = set_param_from_text(p, key, value)) out.errors.push_back(*e);
+    }
   }
   if (out.errors.empty()) out.errors = validate(p);
   out.params = p;

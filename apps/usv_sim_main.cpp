@@ -110,7 +110,9 @@ int run_sweep(const Params& base, const Sweep& sw, unsigned threads) {
 
   std::string out = std::string(sw.spec->key) +
                     ",steps,executions_tau,executions_q_tau,messages_q_psi,messages_q_r,"
-                    "messages_q_tau,rms_heading_error,max_abs_heading_error,diverged,reason\n";
+                    "messages_q_tau,rms_heading_error,max_abs_heading_error,diverged,reason,"
+                    "bits_fixed_q_psi,bits_fixed_q_r,bits_fixed_q_tau,bits_delta_q_psi,bits_delta_q_r,"
+                    "bits_delta_q_tau,bits_per_s_fixed,bits_per_s_delta\n";
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const auto& r = results[i];
     const auto& m = r.metrics;
@@ -119,8 +121,16 @@ int run_sweep(const Params& base, const Sweep& sw, unsigned threads) {
            std::to_string(m.q_psi.messages) + ',' + std::to_string(m.q_r.messages) + ',' +
            std::to_string(m.q_tau.messages) + ',' + usv::format_number(m.rms_heading_error) + ',' +
            usv::format_number(m.max_abs_heading_error) + ',' +
-           (r.status == usv::RunStatus::kDiverged ? "true" : "false") + ",\"" +
-           r.divergence_reason + "\"\n";
+           (r.status == usv::RunStatus::kDiverged ? "true" : "false") + ",\"" + r.divergence_reason + "\"";
+    const long long fixed = m.q_psi.bits_fixed + m.q_r.bits_fixed + m.q_tau.bits_fixed;
+    const long long delta = m.q_psi.bits_delta + m.q_r.bits_delta + m.q_tau.bits_delta;
+    for (long long v : {m.q_psi.bits_fixed, m.q_r.bits_fixed, m.q_tau.bits_fixed, m.q_psi.bits_delta,
+                        m.q_r.bits_delta, m.q_tau.bits_delta}) {
+      out += ',' + std::to_string(v);
+    }
+    const double seconds = m.duration_s > 0 ? m.duration_s : 1.0;
+    out += ',' + usv::format_number(static_cast<double>(fixed) / seconds) + ',' +
+           usv::format_number(static_cast<double>(delta) / seconds) + '\n';
   }
   std::fwrite(out.data(), 1, out.size(), stdout);
   return 0;

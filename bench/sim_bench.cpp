@@ -15,25 +15,27 @@ namespace {
 // control law, and the auxiliary design on true states), written out once in
 // scalars with no metrics and no Sample record. Returns psi at the end.
 double hand_loop(const usv::Params& p, long long steps) {
-  const double K = p.K, T = p.T, a = p.a, chi = p.chi;
+  const double K = p.K, T = p.T, a = p.a;
   const double c1 = p.c1, c2 = p.c2, vs = p.varsigma, eps = p.epsilon, h = p.dt;
   const double a1 = -1 / T, a2 = -a / T, b = K / T;
-  auto Q = [chi](double s) { return chi * std::floor(s / chi + 0.5); };
+  // One step per channel, as the library quantizes them.
+  auto Q = [](double s, double chi) { return chi > 0 ? chi * std::floor(s / chi + 0.5) : s; };
+  const double chi_psi = p.chi_psi, chi_r = p.chi_r, chi_tau = p.chi_tau;
   double psi = p.psi0, r = p.r0;
   double al = 0, z1 = 0, z2 = 0, z3 = 0;   // quantized design
   double ab = 0, w1 = 0, w2 = 0, w3 = 0;   // auxiliary design
   {
     const double x1d = 0, x1dd = 0.5;
-    al = -c1 * (Q(psi) - x1d) + x1dd;
+    al = -c1 * (Q(psi, chi_psi) - x1d) + x1dd;
     ab = -c1 * (psi - x1d) + x1dd;
   }
   for (long long k = 0; k < steps; ++k) {
     const double t = static_cast<double>(k) * h;
     const double x1d = 5 * std::sin(t / 10), x1dd = 0.5 * std::cos(t / 10);
-    const double qp = Q(psi), qr = Q(r);
+    const double qp = Q(psi, chi_psi), qr = Q(r, chi_r);
     const double xb = -c1 * (qp - x1d) + x1dd;
     const double tau = (-z3 + (xb - al) / vs - c2 * (qr - al)) / b;
-    const double u = Q(tau);
+    const double u = Q(tau, chi_tau);
     const double xbb = -c1 * (psi - x1d) + x1dd;
     const double taub = (-w3 + (xbb - ab) / vs - c2 * (r - ab)) / b;
     // RK4 over the 10 states; all inputs held.

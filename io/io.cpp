@@ -1,6 +1,7 @@
 #include "io/io.hpp"
 
 #include "render/picture.hpp"
+#include "sim/sensitivity.hpp"
 
 #include <cmath>
 #include <set>
@@ -47,33 +48,36 @@ std::vector<ParamError> set_from_json(const json& obj, Params& base,
   std::vector<ParamError> errors;
   if (!obj.is_object()) return {{"", "Expected a JSON object of parameters."}};
   Params p = base;
-  for (const auto& [key, value] : obj.items()) {
-    if (is_extra(key, extra_keys)) continue;
-    const ParamSpec* spec = find_param(key);
-    if (spec == nullptr) {
-      errors.push_back({key, "'" + key + "' is not a parameter (see GET /api/schema)."});
-      continue;
-    }
-    if (spec->type == ParamType::kChoice) {
-      if (!value.is_string()) {
-        errors.push_back({key, key + " must be a string naming one of its choices."});
+  // Rows that set other keys (chi) first: a per-channel key beside them wins.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const auto& [key, value] : obj.items()) {
+      if (is_extra(key, extra_keys) || apply_pass(key) != pass) continue;
+      const ParamSpec* spec = find_param(key);
+      if (spec == nullptr) {
+        errors.push_back({key, "'" + key + "' is not a parameter (see GET /api/schema)."});
         continue;
       }
-      if (auto e = set_param_from_text(p, key, value.get_ref<const std::string&>())) {
-        errors.push_back(*e);
+      if (spec->type == ParamType::kChoice) {
+        if (!value.is_string()) {
+          errors.push_back({key, key + " must be a string naming one of its choices."});
+          continue;
+        }
+        if (auto e = set_param_from_text(p, key, value.get_ref<const std::string&>())) {
+          errors.push_back(*e);
+        }
+        continue;
       }
-      continue;
+      if (!value.is_number()) {
+        errors.push_back({key, key + " must be a number."});
+        continue;
+      }
+      const double v = value.get<double>();
+      if (!std::isfinite(v)) {
+        errors.push_back({key, key + " must be a finite number."});
+        continue;
+      }
+      spec->set(p, v);
     }
-    if (!value.is_number()) {
-      errors.push_back({key, key + " must be a number."});
-      continue;
-    }
-    const double v = value.get<double>();
-    if (!std::isfinite(v)) {
-      errors.push_back({key, key + " must be a finite number."});
-      continue;
-    }
-    spec->set(p, v);
   }
   if (errors.empty()) base = p;
   return errors;
@@ -117,6 +121,10 @@ json schema_to_json(const Params& defaults) {
       row["max"] = spec.max;
       row["step"] = spec.step;
       row["default"] = spec.get(defaults);
+      if (!spec.sets.empty()) {
+        row["sets"] = json::array();
+        for (auto k : spec.sets) row["sets"].push_back(k);
+      }
     }
     rows.push_back(std::move(row));
   }
@@ -124,7 +132,7 @@ json schema_to_json(const Params& defaults) {
 }
 
 json metrics_to_json(const Metrics& m) {
-  return {
+  json j = {
       {"samples", m.samples},
       {"executions_tau", m.executions_tau},
       {"executions_q_tau", m.executions_q_tau},
@@ -142,7 +150,30 @@ json metrics_to_json(const Metrics& m) {
       {"f_star", m.f_star},
       {"eso_error_max", m.eso_error_max},
       {"lemma2_bound", m.lemma2_bound},
+      {"duration_s", m.duration_s},
   };
+  // What each channel costs in bits (docs/MODEL.md, section 9): totals, per
+  // second over the run, and over its last second.
+  const std::pair<const char*, const ChannelStats*> channels[] = {
+      {"q_psi", &m.q_psi}, {"q_r", &m.q_r}, {"q_tau", &m.q_tau}};
+  for (const auto& [name, c] : channels) {
+    const std::string n = name;
+    j["bits_fixed_" + n] = c->bits_fixed;
+    j["bits_delta_" + n] = c->bits_delta;
+    j["bits_per_s_fixed_" + n] = m.duration_s > 0 ? static_cast<double>(c->bits_fixed) / m.duration_s : 0.0;
+    j["bits_per_s_delta_" + n] = m.duration_s > 0 ? static_cast<double>(c->bits_delta) / m.duration_s : 0.0;
+    j["bits_last_s_fixed_" + n] = c->bits_fixed_last_s;
+    j["bits_last_s_delta_" + n] = c->bits_delta_last_s;
+  }
+  return j;
+}
+
+json sensitivity_to_json(const Params& p) {
+  const TauSensitivity s = tau_sensitivity(p);
+  return {{"tau_per_level_psi", s.tau_per_level_psi},
+          {"tau_per_level_r", s.tau_per_level_r},
+          {"sigma_per_level_psi", s.sigma_per_level_psi},
+          {"tau_per_level_psi_via_observer", s.tau_per_level_psi_via_observer}};
 }
 
 json errors_to_json(const std::vector<ParamError>& errors) {
@@ -163,6 +194,7 @@ json summary_to_json(const Params& p, const RunResult& r) {
   for (const auto& row : l2.P) P.push_back(row);
   j["lemma2_P"] = P;
   j["lemma2_norm_PB"] = l2.norm_PB;
+  j["sensitivity"] = sensitivity_to_json(p);
   j["params"] = params_to_json(p);
   return j;
 }

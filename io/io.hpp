@@ -45,6 +45,8 @@ json param_to_json(const Params& p, const ParamSpec& spec);
 // The parameter table, with `defaults` as each row's default.
 json schema_to_json(const Params& defaults = Params{});
 json metrics_to_json(const Metrics& m);
+// How far one level of Q(psi) and Q(r) moves tau (sim/sensitivity.hpp).
+json sensitivity_to_json(const Params& p);
 json errors_to_json(const std::vector<ParamError>& errors);
 // The summary object the CLI writes for a run.
 json summary_to_json(const Params& p, const RunResult& r);

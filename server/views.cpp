@@ -40,6 +40,7 @@ json state_json(const SessionView& v) {
   json j = status_json(v);
   j["params"] = io::params_to_json(v.in_force);
   j["pending_on_reset"] = pending;
+  j["sensitivity"] = io::sensitivity_to_json(v.in_force);
   return j;
 }
 

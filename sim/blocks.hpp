@@ -3,7 +3,9 @@
 // Units: psi in deg, r in deg/s, rudder in deg, t in s.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "sim/params.hpp"
 
@@ -149,14 +151,18 @@ T filter_rate(const T& alpha, const T& xbar2, double inv_varsigma) {
 
 // Send-on-delta execution counter (section 3): the first value initialises the
 // last sent value uncounted; afterwards a value at least `delta` away from the
-// last sent one counts one execution and becomes the last sent value.
+// last sent one counts one execution and becomes the last sent value. A move
+// of exactly delta counts: the difference of two quantized values carries
+// rounding (0.03 - 0.02 = 0.009999999999999998), so the comparison allows four
+// units in the last place of the largest magnitude involved.
 class SendOnDelta {
  public:
   void update(double v, double delta) {
     if (!started_) {
       started_ = true;
       sent_ = v;
-    } else if (std::fabs(v - sent_) >= delta) {
+    } else if (const double d = std::fabs(v - sent_);
+               d >= delta || (d >= 0.5 * delta && d >= delta - 4 * kUlp * std::max({std::fabs(v), std::fabs(sent_), delta}))) {
       ++count_;
       sent_ = v;
     }
@@ -164,6 +170,7 @@ class SendOnDelta {
   long long count() const { return count_; }
 
  private:
+  static constexpr double kUlp = std::numeric_limits<double>::epsilon();
   bool started_ = false;
   double sent_ = 0.0;
   long long count_ = 0;

@@ -12,20 +12,22 @@ constexpr std::array<std::string_view, 2> kScenarioNames = {"paper-1", "paper-2"
 constexpr std::array<std::string_view, 2> kEsoInputNames = {"tau", "q_tau"};
 
 // A real-valued row bound to the member `m` of Params.
-#define USV_REAL(m, unit, lo, hi, step, live, doc)                                 \
-  ParamSpec {                                                                      \
-    #m, unit, doc, ParamType::kReal, lo, hi, step, Params{}.m, live, {},           \
-        [](const Params& p) { return p.m; }, [](Params& p, double v) { p.m = v; } \
+#define USV_REAL(m, unit, lo, hi, step, live, doc)                                     \
+  ParamSpec {                                                                          \
+    #m, unit, doc, ParamType::kReal, lo, hi, step, Params{}.m, live, {}, {},           \
+        [](const Params& p) { return p.m; }, [](Params& p, double v) { p.m = v; }     \
   }
 
 // A choice row bound to the enum member `m`, whose values are `names`.
 #define USV_CHOICE(m, Enum, names, live, doc)                                            \
   ParamSpec {                                                                            \
     #m, "", doc, ParamType::kChoice, 0, static_cast<double>(names.size() - 1), 1,        \
-        static_cast<double>(Params{}.m), live, names,                                    \
+        static_cast<double>(Params{}.m), live, names, {},                                \
         [](const Params& p) { return static_cast<double>(p.m); },                       \
         [](Params& p, double v) { p.m = static_cast<Enum>(static_cast<int>(v)); }       \
   }
+
+constexpr std::array<std::string_view, 3> kChiChannels = {"chi_psi", "chi_r", "chi_tau"};
 
 constexpr bool kLive = true;
 constexpr bool kOnReset = false;
@@ -33,9 +35,18 @@ constexpr bool kOnReset = false;
 const std::array kTable = {
     USV_CHOICE(scenario, Scenario, kScenarioNames, kLive,
                "Desired heading: paper-1 is 5 sin(t/10), paper-2 is sin(t/10) + cos(t/5)."),
-    USV_REAL(chi, "deg", 0.0, 1.0, 0.001, kLive,
-             "Quantization step of heading, yaw rate and rudder command (eq. 3). "
-             "0 turns quantization off."),
+    ParamSpec{"chi", "deg",
+              "Quantization step of heading, yaw rate and rudder command at once (eq. 3): sets "
+              "chi_psi, chi_r and chi_tau. 0 turns quantization off.",
+              ParamType::kReal, 0.0, 1.0, 0.001, Params{}.chi, kLive, {}, kChiChannels,
+              [](const Params& p) { return p.chi; },
+              [](Params& p, double v) { p.chi = p.chi_psi = p.chi_r = p.chi_tau = v; }},
+    USV_REAL(chi_psi, "deg", 0.0, 1.0, 0.001, kLive,
+             "Quantization step of the heading Q(psi) alone (eq. 3); 0 sends psi unquantized."),
+    USV_REAL(chi_r, "deg/s", 0.0, 1.0, 0.001, kLive,
+             "Quantization step of the yaw rate Q(r) alone (eq. 3); 0 sends r unquantized."),
+    USV_REAL(chi_tau, "deg", 0.0, 1.0, 0.001, kLive,
+             "Quantization step of the rudder command Q(tau) alone (eq. 3); 0 applies tau unquantized."),
     USV_REAL(c1, "1/s", 0.01, 50.0, 0.01, kLive,
              "Heading-error gain of the virtual control (eq. 15)."),
     USV_REAL(c2, "1/s", 0.01, 50.0, 0.01, kLive,
@@ -87,6 +98,11 @@ std::string format_number(double v) {
 }
 
 std::span<const ParamSpec> param_table() { return kTable; }
+
+int apply_pass(std::string_view key) {
+  const ParamSpec* spec = find_param(key);
+  return spec != nullptr && !spec->sets.empty() ? 0 : 1;
+}
 
 const ParamSpec* find_param(std::string_view key) {
   for (const ParamSpec& spec : kTable) {
@@ -154,6 +170,19 @@ std::vector<ParamError> validate(const Params& p) {
     }
   }
   if (!all_in_range) return errors;
+
+  // A positive step below the floor: s / chi would overflow or lose the
+  // integer level count (a step of 1e-300 makes every quantized value NaN).
+  for (const ParamSpec& spec : kTable) {
+    if (spec.key.rfind("chi", 0) != 0) continue;
+    const double v = spec.get(p);
+    if (v > 0 && v < kMinQuantStep) {
+      const std::string key(spec.key);
+      fail(key, key + " = " + format_number(v) + " is positive but below " + format_number(kMinQuantStep) +
+                    ": the quantizer divides by its step and would lose every level. Use 0 for no "
+                    "quantization or a step of at least " + format_number(kMinQuantStep) + ".");
+    }
+  }
 
   // Cross-field rules. Each block is advanced by one RK4 step per sample; its
   // own pole must stay well inside RK4's stability region (|h*lambda| < 2.78),

@@ -27,7 +27,12 @@ enum class EsoInput {
 
 struct Params {
   Scenario scenario = Scenario::kPaper1;
-  double chi = 0.002;      // quantization step of Q(psi), Q(r), Q(tau) (eq. 3); 0 = none
+  // Quantization steps (eq. 3); 0 = none. `chi` is the step last set for all
+  // three channels at once; the quantizers use the per-channel steps.
+  double chi = 0.002;
+  double chi_psi = 0.002;  // step of Q(psi)
+  double chi_r = 0.002;    // step of Q(r)
+  double chi_tau = 0.002;  // step of Q(tau)
   double c1 = 1.5;         // heading-error gain (eq. 15)
   double c2 = 2.0;         // yaw-rate-error gain (eq. 18)
   double varsigma = 0.01;  // DSC filter time constant, s (eq. 16)
@@ -66,6 +71,10 @@ struct ParamSpec {
   double default_value;
   bool live;  // true: applied between two steps; false: takes effect on reset
   std::span<const std::string_view> choices;
+  // Keys this row also sets (chi sets chi_psi, chi_r, chi_tau). In one
+  // request or command line such a row is applied first, so that the keys it
+  // sets win when they are given too.
+  std::span<const std::string_view> sets;
   double (*get)(const Params&);
   void (*set)(Params&, double);
 };
@@ -76,10 +85,19 @@ std::span<const ParamSpec> param_table();
 // The row for `key`, or nullptr.
 const ParamSpec* find_param(std::string_view key);
 
+// The pass in which a key is applied within one request or command line:
+// 0 for rows that set other keys (chi), 1 for the rest, so that a
+// per-channel key given beside chi wins for its channel.
+int apply_pass(std::string_view key);
+
 struct ParamError {
   std::string key;      // the parameter at fault
   std::string message;  // a sentence a student understands
 };
+
+// The smallest positive quantization step: below it s/chi would leave the
+// integers a double holds exactly for the states a run allows (|s| <= 1e6).
+constexpr double kMinQuantStep = 1e-9;
 
 // Every problem with `p`; empty when the parameters can be simulated.
 std::vector<ParamError> validate(const Params& p);

@@ -31,6 +31,10 @@ struct Sample {
   double omega = 0;               // disturbance omega(t_k)
   double f = 0;                   // true f = a1 r + a2 r^3 + omega
   double f_dot = 0;               // df/dt at t_k along the trajectory
+  // The three terms of eq. (18), each divided by b (they sum to tau to rounding).
+  double tau_observer = 0;        // -sigma_hat / b
+  double tau_filter = 0;          // alpha' / b
+  double tau_damping = 0;         // -c2 eta2 / b
 };
 
 // One recorded column of a Sample. `streamed` columns also go to the live
@@ -78,6 +82,12 @@ inline constexpr std::array kSampleColumns = {
                  &Sample::sigma_hat_bar, kCsvOnly},
     SampleColumn{"omega", "deg/s^2", "ω", "disturbance omega(t_k)", &Sample::omega, kStreamed},
     SampleColumn{"f", "deg/s^2", "f", "true f = a1 r + a2 r^3 + omega (eq. 2)", &Sample::f, kStreamed},
+    SampleColumn{"tau_observer", "deg", "−σ̂/b", "observer term of tau: -sigma_hat / b (eq. 18)",
+                 &Sample::tau_observer, kStreamed},
+    SampleColumn{"tau_filter", "deg", "α̇/b", "filter term of tau: alpha' / b (eq. 18)", &Sample::tau_filter,
+                 kStreamed},
+    SampleColumn{"tau_damping", "deg", "−c₂η₂/b", "damping term of tau: -c2 eta2 / b (eq. 18)",
+                 &Sample::tau_damping, kStreamed},
 };
 
 // The streamed columns, in table order.

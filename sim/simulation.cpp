@@ -89,7 +89,7 @@ std::string describe_divergence(const char* what, double value, double t) {
 }  // namespace
 
 Simulation::Simulation(const Params& params)
-    : params_(params) {
+    : params_(params), metrics_(params.dt) {
   derive_constants();
   total_steps_ = std::llround(params_.duration / params_.dt);
   sample_.k = 0;
@@ -99,7 +99,7 @@ Simulation::Simulation(const Params& params)
   for (std::size_t i = 1; i < 4; ++i) store(designs_[i], Pair::Zero());
   // Filter initial condition alpha(0) = xbar2(0) (eqs. 6, 16).
   const Reference ref = reference(params_.scenario, 0.0);
-  store(designs_[0], -gains_.c1 * (Pair(quantize(sample_.psi, params_.chi), sample_.psi) - ref.x1d) +
+  store(designs_[0], -gains_.c1 * (Pair(quantize(sample_.psi, params_.chi_psi), sample_.psi) - ref.x1d) +
                          ref.x1d_dot);
   compute_sample();
   u_prev_ = sample_.u;
@@ -142,8 +142,8 @@ void Simulation::compute_sample() {
   s.sigma_hat_bar = sigma_hat[1];
 
   // 1. Sample and quantize (eq. 3).
-  s.q_psi = quantize(s.psi, p.chi);
-  s.q_r = quantize(s.r, p.chi);
+  s.q_psi = quantize(s.psi, p.chi_psi);
+  s.q_r = quantize(s.r, p.chi_r);
 
   // 2. Control (eqs. 13-18) on the quantized states, and beside it the
   //    auxiliary design (eqs. 4-12) on the true states.
@@ -158,9 +158,13 @@ void Simulation::compute_sample() {
   s.alpha_bar_dot = c.alpha_dot[1];
   s.eta2_bar = c.eta2[1];
   s.tau_bar = c.tau[1];
+  // The three terms of eq. (18), each divided by b: they sum to tau to rounding.
+  s.tau_observer = -sigma_hat[0] * gains_.inv_b;
+  s.tau_filter = c.alpha_dot[0] * gains_.inv_b;
+  s.tau_damping = -gains_.c2 * c.eta2[0] * gains_.inv_b;
 
   // 3. Quantize the input (eq. 3), then the actuator's optional limits.
-  s.q_tau = quantize(s.tau, p.chi);
+  s.q_tau = quantize(s.tau, p.chi_tau);
   double u = s.q_tau;
   if (p.rudder_limit > 0) u = std::clamp(u, -p.rudder_limit, p.rudder_limit);
   if (p.rudder_rate_limit > 0 && s.k > 0) {

@@ -13,7 +13,7 @@ check "help lists every key" "grep -q -- '--exec_delta' $tmp/help && grep -q -- 
 "$sim" --duration 2 --csv "$tmp/a.csv" --summary "$tmp/a.json"
 check "run exits 0" "[ $? -eq 0 ]"
 check "csv has header + 2001 rows" "[ \$(wc -l <$tmp/a.csv) -eq 2002 ]"
-check "csv header names the columns" "head -1 $tmp/a.csv | grep -q '^t,psi,r,psi_d,r_d,q_psi,q_r,.*tau,q_tau,.*tau_bar,sigma_hat_bar,omega,f$'"
+check "csv header names the columns" "head -1 $tmp/a.csv | grep -q '^t,psi,r,psi_d,r_d,q_psi,q_r,.*tau,q_tau,.*tau_bar,sigma_hat_bar,omega,f,tau_observer,tau_filter,tau_damping$'"
 check "csv first row is t=0, psi0=5, r0=2" "sed -n 2p $tmp/a.csv | grep -q '^0,5,2,'"
 check "summary names steps" "grep -q '\"steps\": 2000' $tmp/a.json"
 check "summary has diverged false" "grep -q '\"diverged\": false' $tmp/a.json"
@@ -37,12 +37,21 @@ echo '{"chi": 0.01, "chi": 0.02}' >"$tmp/dup.json"
 "$sim" --config "$tmp/dup.json" 2>/dev/null
 check "duplicate key in config exits 2" "[ $? -eq 2 ]"
 
+"$sim" --duration 0.5 --chi_psi 0.01 --chi 0.004 --summary "$tmp/pc.json"
+check "a per-channel flag wins over --chi whatever the order" "grep -q '\"chi_psi\": 0.01' $tmp/pc.json && grep -q '\"chi_tau\": 0.004' $tmp/pc.json && grep -q '\"chi_r\": 0.004' $tmp/pc.json"
+echo '{"chi_tau": 0, "chi": 0.01}' >"$tmp/pc.cfg"
+"$sim" --config "$tmp/pc.cfg" --duration 0.5 --summary "$tmp/pc2.json"
+check "a per-channel key wins over chi in a config" "grep -q '\"chi_tau\": 0' $tmp/pc2.json && grep -q '\"chi_psi\": 0.01' $tmp/pc2.json"
+"$sim" --chi 1e-300 --summary "$tmp/tiny.json" 2>"$tmp/tiny.err"
+check "a step below the floor exits 2 and says why" "[ $? -eq 2 ] && grep -q 'below' $tmp/tiny.err && [ ! -e $tmp/tiny.json ]"
+
 "$sim" --dt 0.01 --summary "$tmp/d.json" 2>"$tmp/derr"
 check "diverging run exits 3 and says why" "[ $? -eq 3 ] && grep -q '\"diverged\": true' $tmp/d.json && grep -q unstable $tmp/derr"
 
 "$sim" --duration 5 --sweep chi=0:0.02:5 >"$tmp/s.csv"
 check "sweep writes header + 5 rows" "[ \$(wc -l <$tmp/s.csv) -eq 6 ] && head -1 $tmp/s.csv | grep -q '^chi,steps,executions_tau'"
 check "sweep covers the range" "sed -n 2p $tmp/s.csv | grep -q '^0,' && sed -n 6p $tmp/s.csv | grep -q '^0.02,'"
+check "sweep rows carry the bits" "head -1 $tmp/s.csv | grep -q 'bits_fixed_q_psi,.*bits_per_s_delta$'"
 "$sim" --sweep chi=0:2:3 >"$tmp/s2.csv" 2>/dev/null
 check "sweep out of range exits 2, prints nothing" "[ $? -eq 2 ] && [ ! -s $tmp/s2.csv ]"
 

@@ -43,11 +43,12 @@ TEST(HttpServerTest, HealthAndSchemaDescribeTheServer) {
 
 TEST(HttpServerTest, TheServersDefaultsStartEverySessionAndTheSchemaSaysSo) {
   ServerOptions o = test_options();
-  o.defaults.chi = 0.01;
+  find_param("chi")->set(o.defaults, 0.01);
   o.defaults.c1 = 2.5;
   TestServer s(o);
   const Created plain = create_session(s);
   EXPECT_EQ(plain.body["params"]["chi"], 0.01);
+  EXPECT_EQ(plain.body["params"]["chi_tau"], 0.01);
   EXPECT_EQ(plain.body["params"]["c1"], 2.5);
   const Created own = create_session(s, R"({"chi": 0.002})");
   EXPECT_EQ(own.body["params"]["chi"], 0.002);  // the request's keys win

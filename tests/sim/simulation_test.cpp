@@ -11,6 +11,9 @@
 namespace usv {
 namespace {
 
+// `chi` sets the three channels' steps at once, as every interface does.
+void set_chi(Params& p, double chi) { find_param("chi")->set(p, chi); }
+
 std::vector<Sample> record(const Params& p) {
   std::vector<Sample> out;
   run(p, [&](const Sample& s) { out.push_back(s); });
@@ -62,7 +65,7 @@ TEST(SimulationTest, FirstStepMatchesAnIndependentRk4OfThePlant) {
 
 TEST(SimulationTest, UnquantizedLoopTracksScenario1ToSmallResidual) {
   Params p;
-  p.chi = 0;
+  set_chi(p, 0);
   const RunResult r = run(p);
   ASSERT_EQ(r.status, RunStatus::kRunning);
   EXPECT_EQ(r.steps, 100000);
@@ -75,7 +78,7 @@ TEST(SimulationTest, UnquantizedLoopTracksScenario1ToSmallResidual) {
 TEST(SimulationTest, UnquantizedControllerEqualsTheAuxiliaryDesign) {
   // With chi = 0, eqs. (13)-(18) see exactly what eqs. (4)-(12) see.
   Params p = short_run(5.0);
-  p.chi = 0;
+  set_chi(p, 0);
   for (const Sample& s : record(p)) ASSERT_EQ(s.tau, s.tau_bar) << "t=" << s.t;
 }
 
@@ -83,23 +86,23 @@ class QuantizedRunTest : public ::testing::TestWithParam<double> {};
 
 TEST_P(QuantizedRunTest, QuantizationErrorsStayWithinHalfStepAndLemma3Holds) {
   Params p = short_run(30.0);
-  p.chi = GetParam();
+  set_chi(p, GetParam());
   p.settle_time = 5.0;
   const auto samples = record(p);
   const double tol = 1e-12;
   for (const Sample& s : samples) {
-    ASSERT_LE(std::fabs(s.psi - s.q_psi), p.chi / 2 + tol);
-    ASSERT_LE(std::fabs(s.r - s.q_r), p.chi / 2 + tol);
-    ASSERT_LE(std::fabs(s.tau - s.q_tau), p.chi / 2 + tol);
+    ASSERT_LE(std::fabs(s.psi - s.q_psi), p.chi_psi / 2 + tol);
+    ASSERT_LE(std::fabs(s.r - s.q_r), p.chi_r / 2 + tol);
+    ASSERT_LE(std::fabs(s.tau - s.q_tau), p.chi_tau / 2 + tol);
     // Lemma 3, eqs. (34)-(36): beta_eta1 = psi - Q(psi); beta_xbar2 = -c1 beta_eta1
     // (bounded by c1 chi/2 for this quantizer; the paper prints chi).
     const double eta1_bar = s.psi - s.psi_d;
-    ASSERT_LE(std::fabs(eta1_bar - s.eta1), p.chi / 2 + tol);
-    ASSERT_LE(std::fabs(s.xbar2_bar - s.xbar2), p.c1 * p.chi / 2 + tol);
+    ASSERT_LE(std::fabs(eta1_bar - s.eta1), p.chi_psi / 2 + tol);
+    ASSERT_LE(std::fabs(s.xbar2_bar - s.xbar2), p.c1 * p.chi_psi / 2 + tol);
   }
   const Metrics& m = run(p).metrics;
-  EXPECT_LE(m.q_psi.max_abs_error, p.chi / 2 + tol);
-  EXPECT_GT(m.q_psi.max_abs_error, p.chi / 4);  // the grid is actually in use
+  EXPECT_LE(m.q_psi.max_abs_error, p.chi_psi / 2 + tol);
+  EXPECT_GT(m.q_psi.max_abs_error, p.chi_psi / 4);  // the grid is actually in use
   // Eq. (42): |tau - tau_bar| <= (|o1| + |o2| + |beta_alpha'| + c2 |beta_eta2|)/b, each sample.
   EXPECT_LE(m.lemma3_ratio_max, 1.0 + 1e-9);
   EXPECT_GT(m.max_abs_tau_gap, 0.0);
@@ -125,8 +128,10 @@ TEST(SimulationTest, ExecutionAndMessageCountsMatchTheirDefinitions) {
   double sent_tau = samples[0].tau, sent_q = samples[0].q_tau;
   for (std::size_t k = 1; k < samples.size(); ++k) {
     const Sample& s = samples[k];
+    // tau is continuous: rounding cannot decide a move of exactly delta.
     if (std::fabs(s.tau - sent_tau) >= p.exec_delta) ++exec_tau, sent_tau = s.tau;
-    if (std::fabs(s.q_tau - sent_q) >= p.exec_delta) ++exec_q, sent_q = s.q_tau;
+    // Q(tau) in whole levels: exec_delta = 0.01 is 5 levels of 0.002.
+    if (std::llround(std::fabs(s.q_tau - sent_q) / p.chi_tau) >= 5) ++exec_q, sent_q = s.q_tau;
     msg_psi += s.q_psi != samples[k - 1].q_psi;
     msg_r += s.q_r != samples[k - 1].q_r;
     msg_tau += s.q_tau != samples[k - 1].q_tau;
@@ -142,8 +147,8 @@ TEST(SimulationTest, ExecutionAndMessageCountsMatchTheirDefinitions) {
 
 TEST(SimulationTest, CoarserQuantizationSendsFewerHeadingMessages) {
   Params fine = short_run(30.0), coarse = short_run(30.0);
-  fine.chi = 0.002;
-  coarse.chi = 0.05;
+  set_chi(fine, 0.002);
+  set_chi(coarse, 0.05);
   EXPECT_LT(run(coarse).metrics.q_psi.messages, run(fine).metrics.q_psi.messages / 5);
 }
 
@@ -161,7 +166,7 @@ TEST(SimulationTest, TrueFIsTheNorrbinTermPlusDisturbance) {
 
 TEST(SimulationTest, EsoEstimatesTheDisturbanceInClosedLoop) {
   Params p = short_run(30.0);
-  p.chi = 0;
+  set_chi(p, 0);
   p.omega_bias = 1.0;
   p.omega_amp = 0.5;
   p.omega_period = 20.0;
@@ -204,7 +209,7 @@ TEST(SimulationTest, LiveChangeAppliesGainsButNotInitialState) {
   Simulation sim(p);
   for (int i = 0; i < 1000; ++i) sim.step();
   Params changed = sim.params();
-  changed.chi = 0.05;
+  set_chi(changed, 0.05);
   changed.dt = 0.0005;  // on-reset: must be ignored live
   sim.apply_live(changed);
   EXPECT_EQ(sim.params().chi, 0.05);
