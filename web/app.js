@@ -5,12 +5,18 @@ import { Plots, SampleBuffer } from './plots.js';
 
 const $ = (id) => document.getElementById(id);
 const MAIN_KEYS = ['chi', 'c1', 'c2', 'varsigma', 'epsilon'];
+const CHANNEL_KEYS = ['chi_psi', 'chi_r', 'chi_tau'];  // in a "per channel" disclosure under chi
 const DISTURBANCE_KEYS = ['omega_bias', 'omega_amp', 'omega_period'];
 const PRESETS = {
   'paper-1': { scenario: 'paper-1' },
   'paper-2': { scenario: 'paper-2' },
   coarse: { chi: 0.05 },
   unquantized: { chi: 0 },
+  // The count claim's four cases (docs/MODEL.md, "The paper's count claim").
+  'count-a': { chi: 0 },
+  'count-b': { chi: 0.002 },
+  'count-c': { chi_psi: 0, chi_r: 0, chi_tau: 0.002 },
+  'count-d': { chi_psi: 0.002, chi_r: 0.002, chi_tau: 0 },
 };
 const KEEP_SECONDS = 60;
 const TIME_SCALES = [0.1, 0.25, 0.5, 1, 2, 5, 10, 20, 50];  // offered where the schema's range allows
@@ -81,7 +87,8 @@ function buildControls() {
       $('scenario').addEventListener('change', () => patch({ scenario: $('scenario').value }, 'scenario'));
       continue;
     }
-    const group = MAIN_KEYS.includes(row.key) ? 'group-main' : DISTURBANCE_KEYS.includes(row.key) ? 'group-disturbance' : 'group-advanced';
+    const group = MAIN_KEYS.includes(row.key) ? 'group-main' : CHANNEL_KEYS.includes(row.key) ? 'group-channels'
+      : DISTURBANCE_KEYS.includes(row.key) ? 'group-disturbance' : 'group-advanced';
     const div = document.createElement('div');
     div.className = 'param';
     div.dataset.key = row.key;
@@ -111,8 +118,14 @@ function buildControls() {
       });
     }
     div.insertAdjacentHTML('beforeend', `<div class="help" id="help-${row.key}">${row.description}${row.apply === 'on-reset' ? ' (takes effect on reset)' : ''}</div>` +
+      (CHANNEL_KEYS.includes(row.key) ? `<div class="link" id="link-${row.key}" role="status"></div>` : '') +
       `<div class="error" id="error-${row.key}" role="alert"></div>`);
     $(group).append(div);
+    if (row.sets && !$('group-channels')) {
+      // The keys this one sets get their own sliders, folded away under it.
+      div.insertAdjacentHTML('afterend', '<details id="group-channels-box"><summary id="channels-toggle">per channel: Q(ψ), Q(r), Q(τ)</summary>' +
+        '<div id="group-channels"></div></details>');
+    }
   }
 }
 
@@ -129,6 +142,14 @@ function showParams(force = null) {
     el.value = v;
     const slider = $(`slider-${row.key}`);
     if (slider && document.activeElement !== slider) slider.value = toSlider(row, v);
+  }
+  // A channel follows chi until it is moved on its own.
+  for (const key of CHANNEL_KEYS) {
+    const el = $(`link-${key}`);
+    if (!el || p[key] === undefined) continue;
+    const linked = p[key] === p.chi;
+    el.textContent = linked ? `follows chi (${p.chi})` : `own step, unlinked from chi (${p.chi})`;
+    el.classList.toggle('unlinked', !linked);
   }
   renderEquations();
   updateUrl();
@@ -150,6 +171,7 @@ async function patch(change, key) {
   const r = await api('PATCH', `/api/sessions/${state.id}/params`, change);
   if (r.ok) {
     state.params = r.json.params;
+    state.sensitivity = r.json.sensitivity;
     state.paramsVersion = r.json.params_version;
     showPending(r.json.pending_on_reset);
     showParams();
@@ -246,27 +268,59 @@ function updateCounters(ev) {
   $('sim-time').textContent = ev.t.toFixed(3);
   $('executions-tau').textContent = m.executions_tau;
   $('executions-q-tau').textContent = m.executions_q_tau;
-  $('messages-q-psi').textContent = m.messages_q_psi;
-  $('messages-q-r').textContent = m.messages_q_r;
-  $('messages-q-tau').textContent = m.messages_q_tau;
   $('rms-error').textContent = m.error_samples ? m.rms_heading_error.toPrecision(3) : '–';
+  // Per channel: messages, and per second of sim time over the last second
+  // (the bits come from the server, which counts them over its last second).
+  const lastS = Math.min(1, ev.t) || 1;
+  for (const c of ['q_psi', 'q_r', 'q_tau']) {
+    const id = c.replaceAll('_', '-');
+    $(`messages-${id}`).textContent = m[`messages_${c}`];
+    $(`bits-fixed-${id}`).textContent = Math.round(m[`bits_last_s_fixed_${c}`] / lastS);
+    $(`bits-delta-${id}`).textContent = Math.round(m[`bits_last_s_delta_${c}`] / lastS);
+  }
   const now = performance.now();
   state.history.push([now, ev.t, m.messages_q_psi, m.messages_q_r, m.messages_q_tau]);
   while (state.history.length > 2 && now - state.history[0][0] > 1000) state.history.shift();
   const [w0, t0, a0, b0, c0] = state.history[0];
-  const dw = (now - w0) / 1000;
-  if (dw > 0.3 && ev.t >= t0) {
-    $('rtf').textContent = ((ev.t - t0) / dw).toFixed(2);
-    $('rate-q-psi').textContent = Math.round((m.messages_q_psi - a0) / dw);
-    $('rate-q-r').textContent = Math.round((m.messages_q_r - b0) / dw);
-    $('rate-q-tau').textContent = Math.round((m.messages_q_tau - c0) / dw);
+  const dw = (now - w0) / 1000, dt = ev.t - t0;
+  if (dw > 0.3 && dt > 0) {
+    $('rtf').textContent = (dt / dw).toFixed(2);
+    $('rate-q-psi').textContent = Math.round((m.messages_q_psi - a0) / dt);
+    $('rate-q-r').textContent = Math.round((m.messages_q_r - b0) / dt);
+    $('rate-q-tau').textContent = Math.round((m.messages_q_tau - c0) / dt);
   }
+}
+
+// ---- why Q(tau) chatters ----
+const TERMS = [['tau_observer', 'the observer term −σ̂/b'], ['tau_filter', 'the filter term α̇/b'], ['tau_damping', 'the damping term −c₂η₂/b']];
+function explainChatter(view) {
+  const sens = state.sensitivity, p = state.params;
+  if (sens && p) {
+    const f = (v) => Number(v.toPrecision(3));
+    $('sens-psi').textContent = f(sens.tau_per_level_psi);
+    $('sens-psi-observer').textContent = f(sens.tau_per_level_psi_via_observer);
+    $('sens-r').textContent = f(sens.tau_per_level_r);
+    $('sens-tau-level').textContent = p.chi_tau;
+  }
+  // The largest contributor now: the term that moved most over the last second.
+  const n = view.t.length;
+  if (!n) return;
+  const tMin = view.t[n - 1] - 1;
+  let best = null, bestRange = -1;
+  for (const [col, name] of TERMS) {
+    let lo = Infinity, hi = -Infinity;
+    for (let i = n - 1; i >= 0 && view.t[i] >= tMin; i--) { const v = view[col][i]; if (v < lo) lo = v; if (v > hi) hi = v; }
+    if (hi - lo > bestRange) { bestRange = hi - lo; best = name; }
+  }
+  const levels = p && p.chi_tau > 0 ? ` (${Math.round(bestRange / p.chi_tau)} levels of Q(τ))` : '';
+  $('chatter-sentence').textContent = `Over the last second ${best} moved τ most: by ${Number(bestRange.toPrecision(3))}°${levels}.`;
 }
 
 async function refreshSession() {
   const r = await api('GET', `/api/sessions/${state.id}`);
   if (!r.ok) return;
   state.params = r.json.params;
+  state.sensitivity = r.json.sensitivity;
   state.paramsVersion = r.json.params_version;
   showPending(r.json.pending_on_reset);
   showParams();
@@ -323,6 +377,7 @@ async function createSession(params) {
   state.id = r.json.id;
   state.token = r.json.token;
   state.params = r.json.params;
+  state.sensitivity = r.json.sensitivity;
   state.paramsVersion = r.json.params_version;
   state.buffer.clear();
   showParams();
@@ -369,7 +424,10 @@ function frame() {
   if (state.dirty && state.latest && state.params) {
     state.dirty = false;
     const view = state.buffer.window(state.windowSeconds);
-    if (!state.frozen) state.plots.update(view);
+    if (!state.frozen) {
+      state.plots.update(view);
+      explainChatter(view);
+    }
     if (!state.fixedScene) showShip(liveScene(view));
     state.stats.frames++;
   }
@@ -457,6 +515,7 @@ async function main() {
   buildControls();
   wireButtons();
   state.plots = new Plots(window.uPlot, schema.columns);
+  state.plots.onShown = () => { state.dirty = true; };
   const follow = new URLSearchParams(location.search).get('session');
   if (follow) {
     enterFollowMode(follow);

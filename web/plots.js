@@ -85,6 +85,7 @@ const PLOTS = [
   { id: 'plot-error', series: [['err', '#ff9a2e']] },
   { id: 'plot-eso', series: [['sigma_hat', '#5ad7f0'], ['f', '#e7edf5']] },
   { id: 'plot-rudder', series: [['tau', '#9fb0c6'], ['q_tau', '#ff9a2e'], ['tau_bar', '#3ddc84', false]] },
+  { id: 'plot-terms', series: [['tau_observer', '#5ad7f0'], ['tau_filter', '#ff9a2e'], ['tau_damping', '#3ddc84']] },
 ];
 const DERIVED_LABELS = { err: 'ψ − ψd' };
 
@@ -110,19 +111,38 @@ export class Plots {
         cursor: { drag: { x: false, y: false } },
       };
       const chart = new uPlot(opts, [[], ...p.series.map(() => [])], el);
-      return { chart, cols: p.series.map((s) => s[0]), el };
+      return { chart, cols: p.series.map((s) => s[0]), el, visible: true, stale: false };
     });
     window.addEventListener('resize', () => this.resize());
+    // A chart off the screen is not redrawn; it catches up when it scrolls in.
+    this.onShown = null;
+    if (window.IntersectionObserver) {
+      const observer = new IntersectionObserver((entries) => {
+        for (const e of entries) {
+          const c = this.charts.find((x) => x.el === e.target);
+          c.visible = e.isIntersecting;
+          if (c.visible && c.stale && this.onShown) this.onShown();
+        }
+      });
+      for (const c of this.charts) observer.observe(c.el);
+    }
   }
   resize() {
     for (const { chart, el } of this.charts) chart.setSize({ width: Math.max(300, el.clientWidth), height: 200 });
   }
-  // Redraws every chart from `view`; more points than two a pixel column are
-  // reduced to each column's min and max, so spikes (rudder chatter) survive.
+  // Redraws every chart on the screen from `view`: the samples of each two
+  // pixel columns are reduced to their min and max (one point a pixel), so
+  // spikes (rudder chatter) survive.
   update(view) {
-    for (const { chart, cols, el } of this.charts) {
-      const d = envelope(view, cols, Math.max(100, Math.floor(el.clientWidth || 600)));
-      chart.setData([d.t, ...cols.map((c) => d[c])]);
+    for (const c of this.charts) {
+      if (!c.visible) {
+        c.stale = true;
+        continue;
+      }
+      const d = envelope(view, c.cols, Math.max(100, Math.floor((c.el.clientWidth || 600) / 2)));
+      c.chart.setData([d.t, ...c.cols.map((col) => d[col])]);
+      c.stale = false;
     }
   }
+  visibleCount() { return this.charts.filter((c) => c.visible).length; }
 }

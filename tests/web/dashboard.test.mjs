@@ -79,13 +79,13 @@ describe('dashboard', () => {
   });
 
   it('loads without console errors, plots receive data and sim-time advances', async () => {
-    const { page, errors } = await openPage(`${base}/`);
+    const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 2600 });  // every plot on the screen
     const t1 = await simTime(page);
     await sleep(1500);
     const t2 = await simTime(page);
     assert.ok(t2 > t1 + 0.8, `sim-time ${t1} -> ${t2}`);
     const points = await page.evaluate(() => window.__usv.plots.charts.map((c) => c.chart.data[0].length));
-    assert.equal(points.length, 5);
+    assert.equal(points.length, 6);
     for (const n of points) assert.ok(n > 100, `a plot has ${n} points`);
     assert.ok(Number(await page.textContent('#executions-q-tau')) > 0);
     await page.screenshot({ path: path.join(artifacts, 'dashboard.png'), fullPage: true });
@@ -109,6 +109,36 @@ describe('dashboard', () => {
     assert.ok(levels.length > 5);
     for (const l of levels) assert.ok(Math.abs(l - Math.round(l)) < 1e-9, `Q(psi)/0.05 = ${l}`);
     assert.match(page.url(), /chi=0.05/);  // the link reproduces the setup
+    await page.close();
+  });
+
+  it('chi moves all three channels; a channel moved on its own is shown unlinked', async () => {
+    const { page, errors } = await openPage(`${base}/`);
+    const id = await page.evaluate(() => window.__usv.id);
+    await page.fill('#param-chi', '0.01');
+    await page.press('#param-chi', 'Enter');
+    await page.waitForFunction(() => window.__usv.params.chi === 0.01);
+    let p = (await getSession(id)).params;
+    assert.deepEqual([p.chi_psi, p.chi_r, p.chi_tau], [0.01, 0.01, 0.01]);
+    await page.click('#group-channels-box summary');
+    assert.match(await page.textContent('#link-chi_tau'), /follows chi/);
+    await page.fill('#param-chi_tau', '0');
+    await page.press('#param-chi_tau', 'Enter');
+    await page.waitForFunction(() => window.__usv.params.chi_tau === 0);
+    p = (await getSession(id)).params;
+    assert.deepEqual([p.chi_psi, p.chi_r, p.chi_tau], [0.01, 0.01, 0]);
+    assert.match(await page.textContent('#link-chi_tau'), /unlinked/);
+    assert.match(await page.textContent('#link-chi_psi'), /follows chi/);
+    // The channel table shows bits beside messages, and the chatter panel names a term.
+    await page.waitForFunction(() => Number(document.getElementById('bits-fixed-q-psi').textContent) > 0);
+    await page.waitForFunction(() => /moved τ most/.test(document.getElementById('chatter-sentence').textContent));
+    assert.match(await page.textContent('#sens-psi'), /^[0-9.e-]+$/);
+    // A preset of the count claim: only the input quantized.
+    await page.selectOption('#preset', 'count-c');
+    await page.waitForFunction(() => window.__usv.params.chi_psi === 0 && window.__usv.params.chi_tau === 0.002);
+    p = (await getSession(id)).params;
+    assert.deepEqual([p.chi_psi, p.chi_r, p.chi_tau], [0, 0, 0.002]);
+    assert.deepEqual(errors, []);
     await page.close();
   });
 
@@ -184,14 +214,16 @@ describe('dashboard', () => {
     // The keyboard reaches the controls.
     await page.focus('#param-chi');
     await page.keyboard.press('Tab');
-    const next = await page.evaluate(() => document.activeElement.id);
-    assert.equal(next, 'slider-c1');
+    assert.equal(await page.evaluate(() => document.activeElement.id), 'channels-toggle');  // the per-channel disclosure
+    await page.keyboard.press('Tab');
+    assert.equal(await page.evaluate(() => document.activeElement.id), 'slider-c1');
     await page.screenshot({ path: path.join(artifacts, 'dashboard-phone.png'), fullPage: true });
     await page.close();
   });
 
   it('measures main-thread busy time with all plots at the 60 s window', async () => {
-    const { page } = await openPage(`${base}/`);
+    // Tall enough that every plot is on the screen and redrawn (off-screen ones are not).
+    const { page } = await openPage(`${base}/`, { width: 1280, height: 2600 });
     await page.selectOption('#time-scale', '10');   // fill the 60 s window quickly (the stream keeps ~250 samples per sim second)
     await page.selectOption('#window', '60');
     await page.waitForFunction(() => window.__usv.buffer.length && window.__usv.buffer.lastT() > 62, null, { timeout: 20000 });
@@ -208,7 +240,9 @@ describe('dashboard', () => {
     const wall = m1.Timestamp - m0.Timestamp;
     const busy = (m1.TaskDuration - m0.TaskDuration) / wall;
     const points = await page.evaluate(() => window.__usv.plots.charts[0].chart.data[0].length);
-    const result = { window_s: 60, points_per_series: points, main_thread_busy: busy, redraws_per_s: (frames1 - frames0) / wall, wall_s: wall };
+    const visible = await page.evaluate(() => window.__usv.plots.visibleCount());
+    assert.equal(visible, 6, 'every plot is on the screen');
+    const result = { window_s: 60, plots_on_screen: visible, points_per_series: points, main_thread_busy: busy, redraws_per_s: (frames1 - frames0) / wall, wall_s: wall };
     writeFileSync(path.join(artifacts, 'dashboard-perf.json'), JSON.stringify(result, null, 2) + '\n');
     console.log('dashboard perf:', JSON.stringify(result));
     const buffered = await page.evaluate(() => window.__usv.buffer.window(60).t.length);
