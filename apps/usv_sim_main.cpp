@@ -198,7 +198,7 @@ int main(int argc, char** argv) {
   if (!csv_path.empty()) buffer = io::csv_header();
   const usv::RunResult result = usv::run(args.params, [&](const usv::Sample& s) {
     if (csv_path.empty() || s.k % every != 0) return;
-    io::append_csv_row(buffer, s);
+    io::append_csv_row(buffer, s, args.params);
     if (buffer.size() > (1u << 20)) {
       csv.stream().write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
       buffer.clear();

@@ -211,19 +211,19 @@ json columns_to_json() {
   return rows;
 }
 
-json sample_to_json(const Sample& s) {
+json sample_to_json(const Sample& s, const Params& p) {
   json j = json::object();
-  for (const SampleColumn& c : kSampleColumns) j[std::string(c.name)] = s.*c.member;
+  for (const SampleColumn& c : kSampleColumns) j[std::string(c.name)] = c.value(s, p);
   j["k"] = s.k;
   return j;
 }
 
-void append_csv_row(std::string& out, const Sample& s) {
+void append_csv_row(std::string& out, const Sample& s, const Params& p) {
   bool first = true;
   for (const SampleColumn& c : kSampleColumns) {
     if (!first) out += ',';
     first = false;
-    out += format_number(s.*c.member);
+    out += format_number(c.value(s, p));
   }
   out += '\n';
 }

@@ -55,11 +55,11 @@ json summary_to_json(const Params& p, const RunResult& r);
 // streamed), for the schema.
 json columns_to_json();
 // Every column of the table for one sample, keyed by name, plus k.
-json sample_to_json(const Sample& s);
+json sample_to_json(const Sample& s, const Params& p);
 
 // CSV of the sample-column table: the header line and one row a sample.
 std::string csv_header();
-void append_csv_row(std::string& out, const Sample& s);
+void append_csv_row(std::string& out, const Sample& s, const Params& p);
 
 // The ship picture's shapes (render/picture.hpp) as JSON: colours as
 // [r, g, b, a] in 0..1, frames and elements with their fields by name.

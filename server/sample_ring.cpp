@@ -4,9 +4,9 @@
 
 namespace usv::server {
 
-StreamRow stream_row(const Sample& s) {
+StreamRow stream_row(const Sample& s, const Params& p) {
   StreamRow row;
-  for (std::size_t c = 0; c < kStreamColumns.size(); ++c) row[c] = s.*kStreamColumns[c].member;
+  for (std::size_t c = 0; c < kStreamColumns.size(); ++c) row[c] = kStreamColumns[c].value(s, p);
   return row;
 }
 

@@ -12,7 +12,7 @@ namespace usv::server {
 
 // One sample's streamed columns, in kStreamColumns order.
 using StreamRow = std::array<double, kStreamColumnCount>;
-StreamRow stream_row(const Sample& s);
+StreamRow stream_row(const Sample& s, const Params& p);
 
 class SampleRing {
  public:

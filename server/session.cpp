@@ -68,7 +68,7 @@ void Session::reanchor(Clock::time_point now) {
   lag_s_ = 0;
 }
 
-void Session::record_latest() { ring_.push(sim_->sample().k, stream_row(sim_->sample())); }
+void Session::record_latest() { ring_.push(sim_->sample().k, stream_row(sim_->sample(), sim_->params())); }
 
 void Session::changed() {
   ++change_version_;

@@ -55,7 +55,7 @@ json summary_json(const SessionView& v) {
 
 json detail_json(const SessionView& v) {
   json j = state_json(v);
-  j["sample"] = io::sample_to_json(v.sample);
+  j["sample"] = io::sample_to_json(v.sample, v.in_force);
   j["metrics"] = io::metrics_to_json(v.metrics);
   j["lag_s"] = v.lag_s;
   j["resyncs"] = v.resyncs;

@@ -97,6 +97,7 @@ class MetricsAccumulator {
   double sum_sq_error_ = 0;
   double max_theta_sq_ = 0;
   double epsilon_ = 0;  // of the latest sample, for the bound
+  double inv_eps_ = 0, inv_eps2_ = 0;
 };
 
 // Only at a message. The change of index is the change of the quantized
@@ -166,20 +167,23 @@ inline void MetricsAccumulator::Coder::message(double q, double step, double spa
   // o1 = sigma_hat_bar - f, o2 = sigma_hat - f.
   const double gap = std::fabs(s.tau - s.tau_bar);
   m_.max_abs_tau_gap = std::max(m_.max_abs_tau_gap, gap);
-  const double rhs = (std::fabs(s.sigma_hat_bar - s.f) + std::fabs(s.sigma_hat - s.f) +
-                      std::fabs(s.alpha_bar_dot - s.alpha_dot) +
-                      p.c2 * std::fabs(s.eta2_bar - s.eta2)) /
-                     b;
-  if (gap > m_.lemma3_ratio_max * rhs && rhs > 0) m_.lemma3_ratio_max = gap / rhs;
+  // The right side times b, so that only a new largest ratio divides.
+  const double rhs_b = std::fabs(s.sigma_hat_bar - s.f) + std::fabs(s.sigma_hat - s.f) +
+                       std::fabs(s.alpha_bar_dot - s.alpha_dot) + p.c2 * std::fabs(s.eta2_bar - s.eta2);
+  if (gap * b > m_.lemma3_ratio_max * rhs_b && rhs_b > 0) m_.lemma3_ratio_max = gap * b / rhs_b;
 
   // Lemma 2: theta of eq. (27) for the auxiliary ESO (11), and the bound (33).
   const double eps = p.epsilon;
-  const double th1 = (s.psi - s.z1_bar) / (eps * eps);
-  const double th2 = (s.r - s.z2_bar) / eps;
+  if (eps != epsilon_) {  // reciprocals once per epsilon, not a division a sample
+    epsilon_ = eps;
+    inv_eps_ = 1.0 / eps;
+    inv_eps2_ = 1.0 / (eps * eps);
+  }
+  const double th1 = (s.psi - s.z1_bar) * inv_eps2_;
+  const double th2 = (s.r - s.z2_bar) * inv_eps_;
   const double th3 = s.f - s.sigma_hat_bar;
   max_theta_sq_ = std::max(max_theta_sq_, th1 * th1 + th2 * th2 + th3 * th3);
   m_.f_star = std::max(m_.f_star, std::fabs(s.f_dot));
-  epsilon_ = eps;
 }
 
 }  // namespace usv

@@ -5,7 +5,10 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <string_view>
+
+#include "sim/params.hpp"
 
 namespace usv {
 
@@ -37,8 +40,29 @@ struct Sample {
   double tau_damping = 0;         // -c2 eta2 / b
 };
 
-// One recorded column of a Sample. `streamed` columns also go to the live
-// stream (the others are in the CSV and the session detail only).
+// The lemmas' quantities at one sample (docs/MODEL.md, section 10), derived
+// from the sample and the parameters when a column is written, never in the
+// loop itself.
+// Lemma 2: ||theta|| of eq. (27) for the shadow's ESO (11).
+inline double eso_error_norm(const Sample& s, const Params& p) {
+  const double eps = p.epsilon;
+  const double th1 = (s.psi - s.z1_bar) / (eps * eps), th2 = (s.r - s.z2_bar) / eps, th3 = s.f - s.sigma_hat_bar;
+  return std::sqrt(th1 * th1 + th2 * th2 + th3 * th3);
+}
+// Lemma 3: |tau - tau_bar| and the right side of eq. (42) at the same sample.
+inline double tau_gap(const Sample& s, const Params&) { return std::fabs(s.tau - s.tau_bar); }
+inline double tau_gap_bound(const Sample& s, const Params& p) {
+  return (std::fabs(s.sigma_hat_bar - s.f) + std::fabs(s.sigma_hat - s.f) + std::fabs(s.alpha_bar_dot - s.alpha_dot) +
+          p.c2 * std::fabs(s.eta2_bar - s.eta2)) /
+         (p.K / p.T);
+}
+// Lemma 3: |xbar2(8) - xbar2(15)| and its bound c1 chi_psi / 2 (eqs. 35-36).
+inline double xbar2_gap(const Sample& s, const Params&) { return std::fabs(s.xbar2_bar - s.xbar2); }
+inline double xbar2_gap_bound(const Sample&, const Params& p) { return p.c1 * p.chi_psi / 2; }
+
+// One recorded column of a Sample: a member, or a quantity derived from the
+// sample and the parameters. `streamed` columns also go to the live stream
+// (the others are in the CSV and the session detail only).
 struct SampleColumn {
   std::string_view name;         // CSV header, stream key
   std::string_view unit;
@@ -46,6 +70,9 @@ struct SampleColumn {
   std::string_view description;
   double Sample::*member;
   bool streamed;
+  double (*derive)(const Sample&, const Params&) = nullptr;  // when member is null
+
+  double value(const Sample& s, const Params& p) const { return member != nullptr ? s.*member : derive(s, p); }
 };
 
 inline constexpr bool kStreamed = true;
@@ -88,6 +115,15 @@ inline constexpr std::array kSampleColumns = {
                  kStreamed},
     SampleColumn{"tau_damping", "deg", "−c₂η₂/b", "damping term of tau: -c2 eta2 / b (eq. 18)",
                  &Sample::tau_damping, kStreamed},
+    SampleColumn{"eso_error_norm", "", "‖θ‖", "Lemma 2: ||theta|| of the shadow's observer error (eq. 27)", nullptr,
+                 kStreamed, eso_error_norm},
+    SampleColumn{"tau_gap", "deg", "|τ − τ̄|", "Lemma 3: |tau - tau_bar|", nullptr, kStreamed, tau_gap},
+    SampleColumn{"tau_gap_bound", "deg", "bound (42)", "Lemma 3: the right side of eq. (42) at this sample",
+                 nullptr, kStreamed, tau_gap_bound},
+    SampleColumn{"xbar2_gap", "deg/s", "|x̄₂ − x̆̄₂|", "Lemma 3: |xbar2(8) - xbar2(15)|", nullptr, kStreamed,
+                 xbar2_gap},
+    SampleColumn{"xbar2_gap_bound", "deg/s", "c₁χψ/2", "Lemma 3: its bound c1 chi_psi / 2 (eqs. 35-36)", nullptr,
+                 kStreamed, xbar2_gap_bound},
 };
 
 // The streamed columns, in table order.

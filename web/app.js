@@ -247,6 +247,7 @@ function onEvent(msg) {
     while (first < n && s.t[first] <= state.buffer.lastT()) first++;
     if (first < n) {
       const fresh = first === 0 ? s : Object.fromEntries(Object.keys(s).map((c) => [c, s[c].slice(first)]));
+      state.buffer.lemma2Bound = ev.metrics.lemma2_bound;
       state.buffer.append(fresh, KEEP_SECONDS);
       state.latest = Object.fromEntries(Object.keys(s).map((c) => [c, s[c][n - 1]]));
       state.dirty = true;
@@ -289,6 +290,33 @@ function updateCounters(ev) {
     $('rate-q-r').textContent = Math.round((m.messages_q_r - b0) / dt);
     $('rate-q-tau').textContent = Math.round((m.messages_q_tau - c0) / dt);
   }
+}
+
+// ---- the lemmas ----
+// "holds" when every sample of the window after the settling time is within
+// its bound (with a relative slack of 1e-9 for rounding), else "exceeded".
+function badge(id, text, holds) {
+  const el = $(id);
+  el.textContent = `${text}: ${holds ? 'holds' : 'exceeded'}`;
+  el.className = `badge ${holds ? 'holds' : 'exceeded'}`;
+}
+function showLemmas(view) {
+  const settle = state.params ? state.params.settle_time : 0;
+  let l2 = true, l3 = true, xb = true, any = false;
+  for (let i = 0; i < view.t.length; i++) {
+    if (view.t[i] < settle) continue;
+    any = true;
+    if (view.eso_error_norm[i] > view.lemma2_bound[i] * (1 + 1e-9)) l2 = false;
+    if (view.tau_gap[i] > view.tau_gap_bound[i] * (1 + 1e-9)) l3 = false;
+    if (view.xbar2_gap[i] > view.xbar2_gap_bound[i] * (1 + 1e-9)) xb = false;
+  }
+  if (!any) {
+    for (const id of ['badge-lemma2', 'badge-lemma3', 'badge-xbar2']) { $(id).textContent = 'after the settling time'; $(id).className = 'badge'; }
+    return;
+  }
+  badge('badge-lemma2', 'Lemma 2', l2);
+  badge('badge-lemma3', '(42)', l3);
+  badge('badge-xbar2', '(36)', xb);
 }
 
 // ---- why Q(tau) chatters ----
@@ -427,6 +455,7 @@ function frame() {
     if (!state.frozen) {
       state.plots.update(view);
       explainChatter(view);
+      if ($('lemmas-box').open) showLemmas(view);
     }
     if (!state.fixedScene) showShip(liveScene(view));
     state.stats.frames++;
@@ -516,6 +545,7 @@ async function main() {
   wireButtons();
   state.plots = new Plots(window.uPlot, schema.columns);
   state.plots.onShown = () => { state.dirty = true; };
+  $('lemmas-box').addEventListener('toggle', () => { state.plots.resize(); state.dirty = true; });
   const follow = new URLSearchParams(location.search).get('session');
   if (follow) {
     enterFollowMode(follow);

@@ -5,12 +5,14 @@ export class SampleBuffer {
   // `fields`: the stream's columns (schema.stream.fields).
   constructor(fields, capacity = 40000) {
     this.capacity = capacity;
-    this.columns = [...fields, 'err'];
+    this.columns = [...fields, 'err', 'lemma2_bound'];
     this.cols = Object.fromEntries(this.columns.map((c) => [c, new Float64Array(capacity * 2)]));
     this.start = 0;
     this.end = 0;
   }
   clear() { this.start = this.end = 0; }
+  // Lemma 2's bound in force (it grows with f*, the largest |f'| so far): a column, for the plot.
+  lemma2Bound = NaN;
   get length() { return this.end - this.start; }
   lastT() { return this.length ? this.cols.t[this.end - 1] : -Infinity; }
   // Appends the stream's columnar samples; keeps `keepSeconds` of history.
@@ -20,10 +22,11 @@ export class SampleBuffer {
     for (let i = 0; i < n; i++) {
       const j = this.end++;
       for (const c of this.columns) {
-        if (c === 'err') continue;
+        if (c === 'err' || c === 'lemma2_bound') continue;
         this.cols[c][j] = samples[c] ? samples[c][i] : NaN;
       }
       this.cols.err[j] = samples.psi[i] - samples.psi_d[i];
+      this.cols.lemma2_bound[j] = this.lemma2Bound;
     }
     const tMin = this.lastT() - keepSeconds;
     while (this.start < this.end && this.cols.t[this.start] < tMin) this.start++;
@@ -86,8 +89,10 @@ const PLOTS = [
   { id: 'plot-eso', series: [['sigma_hat', '#5ad7f0'], ['f', '#e7edf5']] },
   { id: 'plot-rudder', series: [['tau', '#9fb0c6'], ['q_tau', '#ff9a2e'], ['tau_bar', '#3ddc84', false]] },
   { id: 'plot-terms', series: [['tau_observer', '#5ad7f0'], ['tau_filter', '#ff9a2e'], ['tau_damping', '#3ddc84']] },
+  { id: 'plot-lemma2', series: [['eso_error_norm', '#5ad7f0'], ['lemma2_bound', '#3ddc84']] },
+  { id: 'plot-lemma3', series: [['tau_gap', '#ff9a2e'], ['tau_gap_bound', '#3ddc84'], ['xbar2_gap', '#e7edf5'], ['xbar2_gap_bound', '#9fb0c6']] },
 ];
-const DERIVED_LABELS = { err: 'ψ − ψd' };
+const DERIVED_LABELS = { err: 'ψ − ψd', lemma2_bound: 'bound (33)' };
 
 export class Plots {
   // `columns`: the schema's column table (name, unit, label, description).

@@ -13,7 +13,7 @@ check "help lists every key" "grep -q -- '--exec_delta' $tmp/help && grep -q -- 
 "$sim" --duration 2 --csv "$tmp/a.csv" --summary "$tmp/a.json"
 check "run exits 0" "[ $? -eq 0 ]"
 check "csv has header + 2001 rows" "[ \$(wc -l <$tmp/a.csv) -eq 2002 ]"
-check "csv header names the columns" "head -1 $tmp/a.csv | grep -q '^t,psi,r,psi_d,r_d,q_psi,q_r,.*tau,q_tau,.*tau_bar,sigma_hat_bar,omega,f,tau_observer,tau_filter,tau_damping$'"
+check "csv header names the columns" "head -1 $tmp/a.csv | grep -q '^t,psi,r,psi_d,r_d,q_psi,q_r,.*tau,q_tau,.*tau_bar,sigma_hat_bar,omega,f,tau_observer,tau_filter,tau_damping,eso_error_norm,tau_gap,tau_gap_bound,xbar2_gap,xbar2_gap_bound$'"
 check "csv first row is t=0, psi0=5, r0=2" "sed -n 2p $tmp/a.csv | grep -q '^0,5,2,'"
 check "summary names steps" "grep -q '\"steps\": 2000' $tmp/a.json"
 check "summary has diverged false" "grep -q '\"diverged\": false' $tmp/a.json"

@@ -83,13 +83,24 @@ TEST(SchemaJsonTest, ListsEveryTableRowWithRangeAndApplyMode) {
   }
 }
 
+TEST(ApplyJsonTest, APerChannelKeyWinsOverChiForItsChannel) {
+  Params p;
+  ASSERT_TRUE(apply_json(json::parse(R"({"chi_tau": 0, "chi": 0.01})"), p).empty());
+  EXPECT_EQ(p.chi_psi, 0.01);
+  EXPECT_EQ(p.chi_r, 0.01);
+  EXPECT_EQ(p.chi_tau, 0);
+  ASSERT_TRUE(apply_json(json::parse(R"({"chi": 0.05})"), p).empty());
+  EXPECT_EQ(p.chi_tau, 0.05);  // chi alone moves all three again
+}
+
 TEST(CsvTest, RowsReadBackToTheSameDoubles) {
   Sample s;
   s.t = 0.1 + 0.2;
   s.psi = -1.0 / 3.0;
   s.f = 1e-300;
   std::string row;
-  append_csv_row(row, s);
+  const Params params;
+  append_csv_row(row, s, params);
   ASSERT_EQ(row.back(), '\n');
   std::vector<double> values;
   for (std::size_t pos = 0; pos < row.size();) {
@@ -99,7 +110,7 @@ TEST(CsvTest, RowsReadBackToTheSameDoubles) {
   }
   ASSERT_EQ(values.size(), kSampleColumns.size());
   for (std::size_t i = 0; i < kSampleColumns.size(); ++i) {
-    EXPECT_EQ(values[i], s.*kSampleColumns[i].member) << kSampleColumns[i].name;
+    EXPECT_EQ(values[i], kSampleColumns[i].value(s, params)) << kSampleColumns[i].name;
   }
 }
 

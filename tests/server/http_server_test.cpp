@@ -240,8 +240,38 @@ INSTANTIATE_TEST_SUITE_P(
                       BadBody{"wrong_type", R"({"scenario": 2})", 400, "scenario"},
                       BadBody{"out_of_range", R"({"c1": -1})", 400, "c1"},
                       BadBody{"partly_bad", R"({"chi": 0.01, "epsilon": 0})", 400, "epsilon"},
+                      BadBody{"tiny_step", R"({"chi": 1e-300})", 400, "chi"},
+                      BadBody{"tiny_channel_step", R"({"chi_r": 1e-320})", 400, "chi_r"},
                       BadBody{"too_large", "{\"chi\":" + std::string(20000, ' ') + "0.1}", 413, ""}),
     [](const auto& info) { return info.param.name; });
+
+TEST(HttpServerTest, PerChannelKeysWinOverChiAndNegativeZeroIsEchoed) {
+  TestServer s;
+  const Created a = create_session(s);
+  auto c = s.client();
+  const std::string path = "/api/sessions/" + a.id + "/params";
+  auto r = c.Patch(path, bearer(a.token), R"({"chi_psi": 0.004, "chi": 0.01})", "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  json p = json::parse(r->body)["params"];
+  EXPECT_EQ(p["chi"], 0.01);
+  EXPECT_EQ(p["chi_psi"], 0.004);
+  EXPECT_EQ(p["chi_r"], 0.01);
+  EXPECT_EQ(p["chi_tau"], 0.01);
+  r = c.Patch(path, bearer(a.token), R"({"chi_tau": -0.0})", "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_NE(r->body.find("\"chi_tau\":-0.0"), std::string::npos) << r->body;
+  // The schema says that chi sets the three.
+  for (const json& row : get_json(s, "/api/schema")["params"]) {
+    if (row["key"] == "chi") {
+      EXPECT_EQ(row["sets"], (json{"chi_psi", "chi_r", "chi_tau"}));
+    }
+  }
+  // The answer carries the sensitivity of tau with the steps in force.
+  const json sens = json::parse(r->body)["sensitivity"];
+  EXPECT_NEAR(sens["tau_per_level_psi"].get<double>(), 1.5 * 0.004 / (0.01 * (0.71 / 0.32)), 1e-12);
+}
 
 TEST(HttpServerTest, ControlPausesResumesStepsResetsAndScalesTime) {
   TestServer s;

@@ -201,5 +201,24 @@ TEST(SensitivityTest, OneLevelOfEachMeasurementMovesTauAsAFiniteDifferenceOfTheL
   EXPECT_NEAR(sens.tau_per_level_psi_via_observer, sens.sigma_per_level_psi / b, 1e-15);
 }
 
+TEST(LemmaColumnsTest, TheDerivedColumnsAgreeWithTheSummarysLemmaFigures) {
+  Params p = short_run(20.0);
+  p.settle_time = 10;
+  double max_norm = 0, max_ratio = 0;
+  bool xbar2_within = true;
+  const Metrics m = run(p, [&](const Sample& s) {
+                      if (s.t < p.settle_time) return;
+                      max_norm = std::max(max_norm, eso_error_norm(s, p));
+                      const double bound = tau_gap_bound(s, p);
+                      if (bound > 0) max_ratio = std::max(max_ratio, tau_gap(s, p) / bound);
+                      xbar2_within = xbar2_within && xbar2_gap(s, p) <= xbar2_gap_bound(s, p) * (1 + 1e-12);
+                    }).metrics;
+  EXPECT_NEAR(max_norm, m.eso_error_max, 1e-9 * m.eso_error_max);
+  EXPECT_NEAR(max_ratio, m.lemma3_ratio_max, 1e-9);
+  EXPECT_LE(max_ratio, 1 + 1e-9);  // (42) holds at every sample
+  EXPECT_TRUE(xbar2_within);       // (36) with the c1 chi_psi / 2 of this quantizer
+  EXPECT_GT(m.eso_error_max, m.lemma2_bound);  // the sampled loop exceeds the continuous-time bound
+}
+
 }  // namespace
 }  // namespace usv

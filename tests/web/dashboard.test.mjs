@@ -85,8 +85,13 @@ describe('dashboard', () => {
     const t2 = await simTime(page);
     assert.ok(t2 > t1 + 0.8, `sim-time ${t1} -> ${t2}`);
     const points = await page.evaluate(() => window.__usv.plots.charts.map((c) => c.chart.data[0].length));
-    assert.equal(points.length, 6);
-    for (const n of points) assert.ok(n > 100, `a plot has ${n} points`);
+    assert.equal(points.length, 8);
+    // The six open plots are drawn; the lemmas' two wait, folded away, until opened.
+    for (const n of points.slice(0, 6)) assert.ok(n > 100, `a plot has ${n} points`);
+    assert.deepEqual(points.slice(6), [0, 0]);
+    await page.click('#lemmas-title');
+    await page.waitForFunction(() => window.__usv.plots.charts[6].chart.data[0].length > 100);
+    await page.waitForFunction(() => window.__usv.plots.charts[7].chart.data[0].length > 100);
     assert.ok(Number(await page.textContent('#executions-q-tau')) > 0);
     await page.screenshot({ path: path.join(artifacts, 'dashboard.png'), fullPage: true });
     assert.deepEqual(errors, []);
@@ -138,6 +143,21 @@ describe('dashboard', () => {
     await page.waitForFunction(() => window.__usv.params.chi_psi === 0 && window.__usv.params.chi_tau === 0.002);
     p = (await getSession(id)).params;
     assert.deepEqual([p.chi_psi, p.chi_r, p.chi_tau], [0, 0, 0.002]);
+    assert.deepEqual(errors, []);
+    await page.close();
+  });
+
+  it('the lemmas, drawn: (42) holds and the sampled loop exceeds Lemma 2, each badge says so', async () => {
+    const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 2600 });
+    await page.selectOption('#time-scale', '10');
+    await page.click('#lemmas-title');
+    await page.waitForFunction(() => window.__usv.buffer.lastT() > 14, null, { timeout: 15000 });
+    await page.waitForFunction(() => /holds|exceeded/.test(document.getElementById('badge-lemma3').textContent));
+    assert.match(await page.textContent('#badge-lemma3'), /\(42\): holds/);
+    assert.match(await page.textContent('#badge-xbar2'), /\(36\): holds/);
+    assert.match(await page.textContent('#badge-lemma2'), /Lemma 2: exceeded/);
+    const width = await page.evaluate(() => document.getElementById('plot-lemma2').querySelector('canvas').width);
+    assert.ok(width > 350, `the opened plot is laid out to its panel (${width} px)`);
     assert.deepEqual(errors, []);
     await page.close();
   });
@@ -241,7 +261,7 @@ describe('dashboard', () => {
     const busy = (m1.TaskDuration - m0.TaskDuration) / wall;
     const points = await page.evaluate(() => window.__usv.plots.charts[0].chart.data[0].length);
     const visible = await page.evaluate(() => window.__usv.plots.visibleCount());
-    assert.equal(visible, 6, 'every plot is on the screen');
+    assert.equal(visible, 6, 'every open plot is on the screen (the lemmas stay folded)');
     const result = { window_s: 60, plots_on_screen: visible, points_per_series: points, main_thread_busy: busy, redraws_per_s: (frames1 - frames0) / wall, wall_s: wall };
     writeFileSync(path.join(artifacts, 'dashboard-perf.json'), JSON.stringify(result, null, 2) + '\n');
     console.log('dashboard perf:', JSON.stringify(result));
