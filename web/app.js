@@ -453,7 +453,7 @@ function frame() {
     state.dirty = false;
     const view = state.buffer.window(state.windowSeconds);
     if (!state.frozen) {
-      state.plots.update(view);
+      state.plots.update(view, state.params.settle_time);
       explainChatter(view);
       if ($('lemmas-box').open) showLemmas(view);
     }

@@ -89,8 +89,9 @@ const PLOTS = [
   { id: 'plot-eso', series: [['sigma_hat', '#5ad7f0'], ['f', '#e7edf5']] },
   { id: 'plot-rudder', series: [['tau', '#9fb0c6'], ['q_tau', '#ff9a2e'], ['tau_bar', '#3ddc84', false]] },
   { id: 'plot-terms', series: [['tau_observer', '#5ad7f0'], ['tau_filter', '#ff9a2e'], ['tau_damping', '#3ddc84']] },
-  { id: 'plot-lemma2', series: [['eso_error_norm', '#5ad7f0'], ['lemma2_bound', '#3ddc84']] },
-  { id: 'plot-lemma3', series: [['tau_gap', '#ff9a2e'], ['tau_gap_bound', '#3ddc84'], ['xbar2_gap', '#e7edf5'], ['xbar2_gap_bound', '#9fb0c6']] },
+  // The lemmas hold after the transient: these two draw from the settling time on.
+  { id: 'plot-lemma2', settled: true, series: [['eso_error_norm', '#5ad7f0'], ['lemma2_bound', '#3ddc84']] },
+  { id: 'plot-lemma3', settled: true, series: [['tau_gap', '#ff9a2e'], ['tau_gap_bound', '#3ddc84'], ['xbar2_gap', '#e7edf5'], ['xbar2_gap_bound', '#9fb0c6']] },
 ];
 const DERIVED_LABELS = { err: 'ψ − ψd', lemma2_bound: 'bound (33)' };
 
@@ -116,7 +117,7 @@ export class Plots {
         cursor: { drag: { x: false, y: false } },
       };
       const chart = new uPlot(opts, [[], ...p.series.map(() => [])], el);
-      return { chart, cols: p.series.map((s) => s[0]), el, visible: true, stale: false };
+      return { chart, cols: p.series.map((s) => s[0]), el, visible: true, stale: false, settled: !!p.settled };
     });
     window.addEventListener('resize', () => this.resize());
     // A chart off the screen is not redrawn; it catches up when it scrolls in.
@@ -138,13 +139,19 @@ export class Plots {
   // Redraws every chart on the screen from `view`: the samples of each two
   // pixel columns are reduced to their min and max (one point a pixel), so
   // spikes (rudder chatter) survive.
-  update(view) {
+  update(view, settleTime = 0) {
+    let settled = null;  // the window from the settling time on, made once
     for (const c of this.charts) {
       if (!c.visible) {
         c.stale = true;
         continue;
       }
-      const d = envelope(view, c.cols, Math.max(100, Math.floor((c.el.clientWidth || 600) / 2)));
+      if (c.settled && !settled) {
+        let i = 0;
+        while (i < view.t.length && view.t[i] < settleTime) i++;
+        settled = Object.fromEntries(Object.keys(view).map((k) => [k, view[k].subarray(i)]));
+      }
+      const d = envelope(c.settled ? settled : view, c.cols, Math.max(100, Math.floor((c.el.clientWidth || 600) / 2)));
       c.chart.setData([d.t, ...c.cols.map((col) => d[col])]);
       c.stale = false;
     }

@@ -90,8 +90,11 @@ describe('dashboard', () => {
     for (const n of points.slice(0, 6)) assert.ok(n > 100, `a plot has ${n} points`);
     assert.deepEqual(points.slice(6), [0, 0]);
     await page.click('#lemmas-title');
-    await page.waitForFunction(() => window.__usv.plots.charts[6].chart.data[0].length > 100);
+    // They draw from the settling time (10 s) on: nothing yet at 1x, then the axis starts there.
+    await page.selectOption('#time-scale', '10');
+    await page.waitForFunction(() => window.__usv.plots.charts[6].chart.data[0].length > 100, null, { timeout: 15000 });
     await page.waitForFunction(() => window.__usv.plots.charts[7].chart.data[0].length > 100);
+    assert.ok(await page.evaluate(() => window.__usv.plots.charts[6].chart.data[0][0] >= 10));
     assert.ok(Number(await page.textContent('#executions-q-tau')) > 0);
     await page.screenshot({ path: path.join(artifacts, 'dashboard.png'), fullPage: true });
     assert.deepEqual(errors, []);
