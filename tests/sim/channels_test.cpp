@@ -85,6 +85,28 @@ TEST(SendOnDeltaTest, AMoveOfExactlyDeltaCounts) {
   EXPECT_EQ(c2.count(), 1);
 }
 
+TEST(SendOnDeltaTest, WithAStepEqualToExecDeltaEveryMoveOfQtauCounts) {
+  // The hostile case: chi = exec_delta = 0.01 at dt = 0.0005. Counted in whole
+  // levels from the recorded Q(tau), every move of one level or more counts.
+  Params p = short_run(10.0);
+  p.dt = 0.0005;
+  find_param("chi")->set(p, 0.01);
+  long long expected = 0;
+  bool first = true;
+  double sent = 0;
+  const Metrics m = run(p, [&](const Sample& s) {
+                      if (first) {
+                        first = false;
+                        sent = s.q_tau;
+                      } else if (std::llround(std::fabs(s.q_tau - sent) / 0.01) >= 1) {
+                        ++expected;
+                        sent = s.q_tau;
+                      }
+                    }).metrics;
+  EXPECT_GT(expected, 1000);
+  EXPECT_EQ(m.executions_q_tau, expected);
+}
+
 TEST(BitsTest, CodeSizesFromTheirDefinitions) {
   // Heading span 360 deg at 0.002: 180,001 levels need 18 bits (2^17 < 180001 <= 2^18).
   EXPECT_EQ(fixed_bits(0.002, kSpanPsi), 18);
