@@ -1,4 +1,6 @@
-// The HTTP API on loopback, in process: every endpoint and bad-input class.
+// The HTTP API on loopback, in process: every endpoint and bad-input class,
+// end to end with the wall clock (sleeps and tolerances here test the wiring;
+// the pacing logic itself is driven by hand in pacer_test.cpp).
 #include "server_test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -53,7 +55,8 @@ TEST(HttpServerTest, TheServersDefaultsStartEverySessionAndTheSchemaSaysSo) {
   const Created own = create_session(s, R"({"chi": 0.002})");
   EXPECT_EQ(own.body["params"]["chi"], 0.002);  // the request's keys win
   EXPECT_EQ(own.body["params"]["c1"], 2.5);
-  for (const json& row : get_json(s, "/api/schema")["params"]) {
+  const json schema = get_json(s, "/api/schema");  // kept: a loop over a temporary's member dangles
+  for (const json& row : schema["params"]) {
     if (row["key"] == "chi") {
       EXPECT_EQ(row["default"], 0.01);
     }
@@ -263,7 +266,8 @@ TEST(HttpServerTest, PerChannelKeysWinOverChiAndNegativeZeroIsEchoed) {
   ASSERT_EQ(r->status, 200) << r->body;
   EXPECT_NE(r->body.find("\"chi_tau\":-0.0"), std::string::npos) << r->body;
   // The schema says that chi sets the three.
-  for (const json& row : get_json(s, "/api/schema")["params"]) {
+  const json schema = get_json(s, "/api/schema");  // kept: a loop over a temporary's member dangles
+  for (const json& row : schema["params"]) {
     if (row["key"] == "chi") {
       EXPECT_EQ(row["sets"], (json{"chi_psi", "chi_r", "chi_tau"}));
     }
