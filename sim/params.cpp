@@ -173,8 +173,8 @@ std::vector<ParamError> validate(const Params& p) {
 
   // A positive step below the floor: s / chi would overflow or lose the
   // integer level count (a step of 1e-300 makes every quantized value NaN).
-  for (const ParamSpec& spec : kTable) {
-    if (spec.key.rfind("chi", 0) != 0) continue;
+  for (std::string_view step_key : {"chi", "chi_psi", "chi_r", "chi_tau"}) {
+    const ParamSpec& spec = *find_param(step_key);
     const double v = spec.get(p);
     if (v > 0 && v < kMinQuantStep) {
       const std::string key(spec.key);

@@ -52,6 +52,11 @@ check "diverging run exits 3 and says why" "[ $? -eq 3 ] && grep -q '\"diverged\
 check "sweep writes header + 5 rows" "[ \$(wc -l <$tmp/s.csv) -eq 6 ] && head -1 $tmp/s.csv | grep -q '^chi,steps,executions_tau'"
 check "sweep covers the range" "sed -n 2p $tmp/s.csv | grep -q '^0,' && sed -n 6p $tmp/s.csv | grep -q '^0.02,'"
 check "sweep rows carry the bits" "head -1 $tmp/s.csv | grep -q 'bits_fixed_q_psi,.*bits_per_s_delta$'"
+"$sim" --duration 1 --sweep chi=0:0.01:2 >"$tmp/s3.csv"
+# Bits per message under the fixed code give each channel's step away: 0.01 over spans of
+# 360, 200 and 180 deg needs ceil(log2(36001)) = 16, ceil(log2(20001)) = 15, ceil(log2(18001)) = 15
+# bits; step 0 sends 64-bit doubles. So --sweep chi sets all three channels.
+check "sweep chi sets the three steps" "awk -F, 'NR==2 && \$12 == 64*\$5 && \$13 == 64*\$6 && \$14 == 64*\$7 {a=1} NR==3 && \$12 == 16*\$5 && \$13 == 15*\$6 && \$14 == 15*\$7 && \$5 > 0 {b=1} END {exit !(a && b)}' $tmp/s3.csv"
 "$sim" --sweep chi=0:2:3 >"$tmp/s2.csv" 2>/dev/null
 check "sweep out of range exits 2, prints nothing" "[ $? -eq 2 ] && [ ! -s $tmp/s2.csv ]"
 
