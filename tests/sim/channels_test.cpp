@@ -2,6 +2,7 @@
 // eq. (18) and the command's sensitivity to one level of each measurement.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 
 #include "sim/sensitivity.hpp"
@@ -220,7 +221,30 @@ TEST(SensitivityTest, OneLevelOfEachMeasurementMovesTauAsAFiniteDifferenceOfTheL
     for (int i = 0; i < 3; ++i) sum[i] += (term[i] = next[i]);
   }
   EXPECT_NEAR(sens.sigma_per_level_psi, h * sum[2], 1e-12 * std::fabs(h * sum[2]));
-  EXPECT_NEAR(sens.tau_per_level_psi_via_observer, sens.sigma_per_level_psi / b, 1e-15);
+  // And as a finite difference: one RK4 step of the observer's equations from
+  // a state in motion, with the measurement one level apart; then the law.
+  auto step_z3 = [&](double y) {
+    const double b_tau = 0.4;
+    double z[3] = {0.3, -0.2, 1.1};
+    auto rates = [&](const double* v) {
+      const EsoRates<double> r = eso_rates(l, v[0], v[1], v[2], y, b_tau);
+      return std::array<double, 3>{r.z1, r.z2, r.z3};
+    };
+    std::array<double, 3> k[4];
+    double tmp[3];
+    k[0] = rates(z);
+    for (int i = 0; i < 3; ++i) tmp[i] = z[i] + h / 2 * k[0][i];
+    k[1] = rates(tmp);
+    for (int i = 0; i < 3; ++i) tmp[i] = z[i] + h / 2 * k[1][i];
+    k[2] = rates(tmp);
+    for (int i = 0; i < 3; ++i) tmp[i] = z[i] + h * k[2][i];
+    k[3] = rates(tmp);
+    return z[2] + h / 6 * (k[0][2] + 2 * k[1][2] + 2 * k[2][2] + k[3][2]);
+  };
+  const double dz3 = step_z3(0.25 + p.chi_psi) - step_z3(0.25);
+  EXPECT_NEAR(dz3, sens.sigma_per_level_psi, 1e-9 * sens.sigma_per_level_psi);
+  const double dtau = control_law(g, ref, psi, r, alpha, sigma).tau - control_law(g, ref, psi, r, alpha, sigma + dz3).tau;
+  EXPECT_NEAR(dtau, sens.tau_per_level_psi_via_observer, 1e-9 * sens.tau_per_level_psi_via_observer);
 }
 
 TEST(LemmaColumnsTest, TheDerivedColumnsAgreeWithTheSummarysLemmaFigures) {
