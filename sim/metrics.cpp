@@ -11,8 +11,7 @@ int fixed_bits(double chi, double span) {
   return static_cast<int>(std::ceil(std::log2(levels)));
 }
 
-
-MetricsAccumulator::MetricsAccumulator(double dt) : lemma2_(lemma2_constants()), dt_(dt) {
+MetricsAccumulator::MetricsAccumulator(double dt) : lemma2_(lemma2_constants()) {
   // The last second in samples, and a stride that keeps the window at about
   // a hundred entries (the counts are then exact to within a stride).
   window_samples_ = std::max<long long>(1, std::llround(1.0 / dt));
@@ -20,7 +19,7 @@ MetricsAccumulator::MetricsAccumulator(double dt) : lemma2_(lemma2_constants()),
   window_.assign(static_cast<std::size_t>(window_samples_ / window_stride_ + 2), {});
 }
 
-void MetricsAccumulator::start_channels(const Sample& s, const Params&) {
+void MetricsAccumulator::start_channels(const Sample& s) {
   coder_psi_.last_q = s.q_psi;
   coder_r_.last_q = s.q_r;
   coder_tau_.last_q = s.q_tau;

@@ -82,7 +82,7 @@ class MetricsAccumulator {
   };
   // Out of line, so that add() stays small enough to inline in the loop.
   void window_push();
-  void start_channels(const Sample& s, const Params& p);
+  void start_channels(const Sample& s);
 
   Metrics m_;
   Lemma2 lemma2_;
@@ -93,7 +93,6 @@ class MetricsAccumulator {
   // samples over the last second, for the last-second counts.
   std::vector<std::array<long long, 6>> window_;
   long long window_samples_ = 1, window_stride_ = 1, window_countdown_ = 1;
-  double dt_ = 0.001;
   double sum_sq_error_ = 0;
   double max_theta_sq_ = 0;
   double epsilon_ = 0;  // of the latest sample, for the bound
@@ -140,7 +139,7 @@ inline void MetricsAccumulator::Coder::message(double q, double step, double spa
     if (s.q_r != prev_q_r_) coder_r_.message(s.q_r, p.chi_r, kSpanR, m_.q_r);
     if (s.q_tau != prev_q_tau_) coder_tau_.message(s.q_tau, p.chi_tau, kSpanTau, m_.q_tau);
   } else {
-    start_channels(s, p);  // the first sample sets each channel's index; it is not a message
+    start_channels(s);  // the first sample sets each channel's index; it is not a message
   }
   if (--window_countdown_ <= 0) {  // every window_stride_ samples, without a division
     window_push();
@@ -163,13 +162,11 @@ inline void MetricsAccumulator::Coder::message(double q, double step, double spa
   ++m_.error_samples;
   m_.max_abs_heading_error = std::max(m_.max_abs_heading_error, std::fabs(e));
 
-  // Lemma 3: tau - tau_bar against the right side of eq. (42), with
-  // o1 = sigma_hat_bar - f, o2 = sigma_hat - f.
+  // Lemma 3: tau - tau_bar against the right side of eq. (42), taken times b
+  // so that only a new largest ratio divides.
   const double gap = std::fabs(s.tau - s.tau_bar);
   m_.max_abs_tau_gap = std::max(m_.max_abs_tau_gap, gap);
-  // The right side times b, so that only a new largest ratio divides.
-  const double rhs_b = std::fabs(s.sigma_hat_bar - s.f) + std::fabs(s.sigma_hat - s.f) +
-                       std::fabs(s.alpha_bar_dot - s.alpha_dot) + p.c2 * std::fabs(s.eta2_bar - s.eta2);
+  const double rhs_b = lemma3_rhs_times_b(s, p.c2);
   if (gap * b > m_.lemma3_ratio_max * rhs_b && rhs_b > 0) m_.lemma3_ratio_max = gap * b / rhs_b;
 
   // Lemma 2: theta of eq. (27) for the auxiliary ESO (11), and the bound (33).
@@ -179,10 +176,7 @@ inline void MetricsAccumulator::Coder::message(double q, double step, double spa
     inv_eps_ = 1.0 / eps;
     inv_eps2_ = 1.0 / (eps * eps);
   }
-  const double th1 = (s.psi - s.z1_bar) * inv_eps2_;
-  const double th2 = (s.r - s.z2_bar) * inv_eps_;
-  const double th3 = s.f - s.sigma_hat_bar;
-  max_theta_sq_ = std::max(max_theta_sq_, th1 * th1 + th2 * th2 + th3 * th3);
+  max_theta_sq_ = std::max(max_theta_sq_, eso_error_sq(s, inv_eps_, inv_eps2_));
   m_.f_star = std::max(m_.f_star, std::fabs(s.f_dot));
 }
 

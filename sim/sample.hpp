@@ -40,22 +40,26 @@ struct Sample {
   double tau_damping = 0;         // -c2 eta2 / b
 };
 
-// The lemmas' quantities at one sample (docs/MODEL.md, section 10), derived
-// from the sample and the parameters when a column is written, never in the
-// loop itself.
-// Lemma 2: ||theta|| of eq. (27) for the shadow's ESO (11).
+// The lemmas' quantities at one sample (docs/MODEL.md, section 10). The two
+// sums are shared with the run metrics (sim/metrics.hpp), which fold them in
+// at every sample after the settling time; the columns below are derived from
+// the sample and the parameters when a column is written, never in the loop.
+// Lemma 2: ||theta||^2 of eq. (27) for the shadow's ESO (11), given 1/eps and 1/eps^2.
+inline double eso_error_sq(const Sample& s, double inv_eps, double inv_eps2) {
+  const double th1 = (s.psi - s.z1_bar) * inv_eps2, th2 = (s.r - s.z2_bar) * inv_eps, th3 = s.f - s.sigma_hat_bar;
+  return th1 * th1 + th2 * th2 + th3 * th3;
+}
+// Lemma 3: the right side of eq. (42) times b, with o1 = sigma_hat_bar - f, o2 = sigma_hat - f.
+inline double lemma3_rhs_times_b(const Sample& s, double c2) {
+  return std::fabs(s.sigma_hat_bar - s.f) + std::fabs(s.sigma_hat - s.f) + std::fabs(s.alpha_bar_dot - s.alpha_dot) +
+         c2 * std::fabs(s.eta2_bar - s.eta2);
+}
 inline double eso_error_norm(const Sample& s, const Params& p) {
-  const double eps = p.epsilon;
-  const double th1 = (s.psi - s.z1_bar) / (eps * eps), th2 = (s.r - s.z2_bar) / eps, th3 = s.f - s.sigma_hat_bar;
-  return std::sqrt(th1 * th1 + th2 * th2 + th3 * th3);
+  return std::sqrt(eso_error_sq(s, 1.0 / p.epsilon, 1.0 / (p.epsilon * p.epsilon)));
 }
 // Lemma 3: |tau - tau_bar| and the right side of eq. (42) at the same sample.
 inline double tau_gap(const Sample& s, const Params&) { return std::fabs(s.tau - s.tau_bar); }
-inline double tau_gap_bound(const Sample& s, const Params& p) {
-  return (std::fabs(s.sigma_hat_bar - s.f) + std::fabs(s.sigma_hat - s.f) + std::fabs(s.alpha_bar_dot - s.alpha_dot) +
-          p.c2 * std::fabs(s.eta2_bar - s.eta2)) /
-         (p.K / p.T);
-}
+inline double tau_gap_bound(const Sample& s, const Params& p) { return lemma3_rhs_times_b(s, p.c2) / (p.K / p.T); }
 // Lemma 3: |xbar2(8) - xbar2(15)| and its bound c1 chi_psi / 2 (eqs. 35-36).
 inline double xbar2_gap(const Sample& s, const Params&) { return std::fabs(s.xbar2_bar - s.xbar2); }
 inline double xbar2_gap_bound(const Sample&, const Params& p) { return p.c1 * p.chi_psi / 2; }
