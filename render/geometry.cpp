@@ -9,9 +9,6 @@
 namespace usv::render {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
-
 struct P {
   double x, y;
 };
@@ -94,9 +91,6 @@ class Painter {
   static std::array<double, 2> rotate(double x, double y, double theta_deg) {
     const double c = std::cos(theta_deg * kDeg), s = std::sin(theta_deg * kDeg);
     return {x * c + y * s, -x * s + y * c};
-  }
-  static std::array<double, 2> polar(double a_deg, double rho) {
-    return {rho * std::sin(a_deg * kDeg), rho * std::cos(a_deg * kDeg)};
   }
   // A point of the current frame (mirrored when the element is) in pixels.
   P pt(std::array<double, 2> q) const {

@@ -8,8 +8,6 @@
 namespace usv::render {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180.0;
 
 constexpr double kRingR = 0.33;   // compass ring radius
 constexpr double kGaugeR = 0.13;  // rudder gauge radius
@@ -18,7 +16,6 @@ enum Color { kRing, kTick, kNorth, kHull, kHullEdge, kDeck, kDesired, kError, kR
              kHeadingLine };
 enum FrameIndex { kDial, kShip, kRudderFrame, kMarker, kGauge, kNeedle, kScale };
 
-std::array<double, 2> polar(double a_deg, double rho) { return {rho * std::sin(a_deg * kDeg), rho * std::cos(a_deg * kDeg)}; }
 
 Picture build() {
   Picture p;

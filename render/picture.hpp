@@ -46,12 +46,22 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <string_view>
 #include <vector>
 
 #include "render/scene.hpp"
 
 namespace usv::render {
+
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kDeg = kPi / 180.0;
+
+// polar(a, rho) = (rho sin a, rho cos a): compass angle a in degrees, in a
+// frame's coordinates (x right, y up).
+inline std::array<double, 2> polar(double a_deg, double rho) {
+  return {rho * std::sin(a_deg * kDeg), rho * std::cos(a_deg * kDeg)};
+}
 
 struct Rgba {
   float r, g, b, a;
