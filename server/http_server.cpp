@@ -57,7 +57,6 @@ bool query_int(const httplib::Request& req, const char* name, int lo, int hi, in
 // One open SSE stream's cursor.
 struct StreamState {
   std::shared_ptr<Session> session;
-  std::string label;
   long long cursor = -1;  // newest sample sent
   std::uint64_t seen_change = ~0ull;
   Clock::time_point next_event;
@@ -257,8 +256,7 @@ void HttpServer::Impl::routes() {
                return send_error(res, 400, error, req.has_param("width") ? "width" : "height");
              }
              s->touch(Clock::now());
-             Session::FrameState state = s->frame_state();
-             const FrameRequest frame{state.sample, state.params, std::move(state.trail_psi), w, h};
+             const FrameRequest frame{s->frame_state(), w, h};
              std::vector<std::uint8_t> png = options.frame(frame, error);
              if (png.empty()) return send_error(res, 503, "No frame: " + error);
              res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
@@ -283,7 +281,6 @@ void HttpServer::Impl::stream(const httplib::Request& req, httplib::Response& re
   manager.stream_opened(*s);
   auto st = std::make_shared<StreamState>();
   st->session = s;
-  st->label = s->view().label;
   st->period = std::chrono::nanoseconds(1'000'000'000 / rate);
   st->max_rows = static_cast<std::size_t>(std::max(1, (samples_per_s + rate - 1) / rate));
   st->next_event = Clock::now();
@@ -321,7 +318,7 @@ bool HttpServer::Impl::stream_step(StreamState& st, httplib::DataSink& sink) {
   std::string frame;
   if (st.first) frame = "retry: 1000\n";
   if (batch.changed || change != st.seen_change) {
-    frame += "data: " + stream_event_json(s.id(), st.label, batch).dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
+    frame += "data: " + stream_event_json(s.id(), s.label(), batch).dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
   } else if (now - st.last_write >= kHeartbeat) {
     frame += ": heartbeat\n\n";  // paused or diverged: nothing new to say
   }

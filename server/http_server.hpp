@@ -13,11 +13,9 @@
 
 namespace usv::server {
 
-// What a frame shows of a session.
-struct FrameRequest {
-  Sample sample;
-  Params params;
-  std::vector<double> trail_psi;  // past headings, oldest first
+// What a frame shows of a session (its sample, parameters and trail), and
+// at what size.
+struct FrameRequest : Session::FrameState {
   int width_px;
   int height_px;
 };

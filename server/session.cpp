@@ -158,36 +158,34 @@ ControlResult Session::control(Action action, std::optional<double> time_scale, 
   return {};
 }
 
-SessionView Session::view() const {
-  std::lock_guard lock(m_);
-  SessionView v;
-  v.id = id_;
-  v.label = label_;
-  v.created = created_;
+void Session::copy_status_locked(SessionStatusView& v) const {
   v.status = status_;
   if (status_ == SessionStatus::kDiverged) v.reason = sim_->divergence_reason();
   v.params_version = params_version_;
   v.time_scale = time_scale_;
-  v.in_force = sim_->params();
-  v.requested = requested_;
-  v.sample = sim_->sample();
+  v.t = sim_->sample().t;
   v.metrics = sim_->metrics();
   v.lag_s = lag_s_;
   v.resyncs = resyncs_;
+}
+
+SessionView Session::view() const {
+  std::lock_guard lock(m_);
+  SessionView v;
+  copy_status_locked(v);
+  v.id = id_;
+  v.label = label_;
+  v.created = created_;
+  v.in_force = sim_->params();
+  v.requested = requested_;
+  v.sample = sim_->sample();
   return v;
 }
 
 StreamBatch Session::stream_batch(long long after_k, std::size_t max_rows) const {
   std::lock_guard lock(m_);
   StreamBatch b;
-  b.status = status_;
-  if (status_ == SessionStatus::kDiverged) b.reason = sim_->divergence_reason();
-  b.params_version = params_version_;
-  b.time_scale = time_scale_;
-  b.t = sim_->sample().t;
-  b.metrics = sim_->metrics();
-  b.lag_s = lag_s_;
-  b.resyncs = resyncs_;
+  copy_status_locked(b);
   const long long first = std::max(after_k + 1, ring_.first_k());
   const long long last = ring_.last_k();
   b.skipped = ring_.first_k() > after_k + 1 && after_k >= 0 ? ring_.first_k() - after_k - 1 : 0;

@@ -32,31 +32,29 @@ inline constexpr std::size_t kRingCapacity = 4096;
 // Behind real time by more than this, a session drops the backlog (resyncs).
 inline constexpr double kResyncLag_s = 0.2;
 
-// A consistent copy of a session's state, taken under its lock.
-struct SessionView {
-  std::string id, label;
-  std::chrono::system_clock::time_point created;
+// What every answer about a session starts from (a stream event, a detail),
+// copied under its lock.
+struct SessionStatusView {
   SessionStatus status = SessionStatus::kRunning;
   std::string reason;  // why it diverged
   std::uint64_t params_version = 0;
   double time_scale = kDefaultTimeScale;
-  Params in_force, requested;  // requested includes on-reset values not yet in force
-  Sample sample;
+  double t = 0;  // sim time of the newest sample
   Metrics metrics;
   double lag_s = 0;
   long long resyncs = 0;
 };
 
+// A consistent copy of a session's state.
+struct SessionView : SessionStatusView {
+  std::string id, label;
+  std::chrono::system_clock::time_point created;
+  Params in_force, requested;  // requested includes on-reset values not yet in force
+  Sample sample;
+};
+
 // The rows a stream client gets next, with the state they belong to.
-struct StreamBatch {
-  SessionStatus status = SessionStatus::kRunning;
-  std::string reason;
-  std::uint64_t params_version = 0;
-  double time_scale = kDefaultTimeScale;
-  double t = 0;
-  Metrics metrics;
-  double lag_s = 0;
-  long long resyncs = 0;
+struct StreamBatch : SessionStatusView {
   std::vector<long long> ks;     // sample numbers, oldest first
   std::vector<StreamRow> rows;   // their streamed columns
   long long skipped = 0;         // samples after the cursor the ring no longer held
@@ -79,6 +77,7 @@ class Session {
   Session(std::string id, std::string token, std::string label, const Params& params, Clock::time_point now);
 
   const std::string& id() const { return id_; }
+  const std::string& label() const { return label_; }
   bool token_matches(const std::string& token) const;
   const std::string& token() const { return token_; }  // for the creator's answer only
 
@@ -117,6 +116,7 @@ class Session {
 
  private:
   void reanchor(Clock::time_point now);
+  void copy_status_locked(SessionStatusView& v) const;
   void record_latest();
   void changed();  // bumps the change version and wakes the streams
 

@@ -12,22 +12,24 @@ long long seconds_since_epoch(std::chrono::system_clock::time_point t) {
   return std::chrono::duration_cast<std::chrono::seconds>(t.time_since_epoch()).count();
 }
 
-json status_fields(const std::string& id, const std::string& label, SessionStatus status, const std::string& reason,
-                   std::uint64_t params_version, double time_scale, double t) {
-  json j = {{"id", id},
-            {"label", label},
-            {"status", status_name(status)},
-            {"params_version", params_version},
-            {"time_scale", time_scale},
-            {"t", t}};
-  if (status == SessionStatus::kDiverged) j["reason"] = reason;
-  return j;
+// How the run is going: its metrics and how far it is behind real time.
+void add_progress(json& j, const SessionStatusView& v) {
+  j["metrics"] = io::metrics_to_json(v.metrics);
+  j["lag_s"] = v.lag_s;
+  j["resyncs"] = v.resyncs;
 }
 
 }  // namespace
 
-json status_json(const SessionView& v) {
-  return status_fields(v.id, v.label, v.status, v.reason, v.params_version, v.time_scale, v.sample.t);
+json status_json(const std::string& id, const std::string& label, const SessionStatusView& v) {
+  json j = {{"id", id},
+            {"label", label},
+            {"status", status_name(v.status)},
+            {"params_version", v.params_version},
+            {"time_scale", v.time_scale},
+            {"t", v.t}};
+  if (v.status == SessionStatus::kDiverged) j["reason"] = v.reason;
+  return j;
 }
 
 json state_json(const SessionView& v) {
@@ -37,7 +39,7 @@ json state_json(const SessionView& v) {
       pending[std::string(spec.key)] = io::param_to_json(v.requested, spec);
     }
   }
-  json j = status_json(v);
+  json j = status_json(v.id, v.label, v);
   j["params"] = io::params_to_json(v.in_force);
   j["pending_on_reset"] = pending;
   j["sensitivity"] = io::sensitivity_to_json(v.in_force);
@@ -50,15 +52,13 @@ json summary_json(const SessionView& v) {
           {"created", seconds_since_epoch(v.created)},
           {"status", status_name(v.status)},
           {"params", io::params_to_json(v.in_force)},
-          {"t", v.sample.t}};
+          {"t", v.t}};
 }
 
 json detail_json(const SessionView& v) {
   json j = state_json(v);
   j["sample"] = io::sample_to_json(v.sample, v.in_force);
-  j["metrics"] = io::metrics_to_json(v.metrics);
-  j["lag_s"] = v.lag_s;
-  j["resyncs"] = v.resyncs;
+  add_progress(j, v);
   j["created"] = seconds_since_epoch(v.created);
   return j;
 }
@@ -71,11 +71,9 @@ json stream_event_json(const std::string& id, const std::string& label, const St
     for (const StreamRow& row : b.rows) col.push_back(row[c]);
     samples[std::string(kStreamColumns[c].name)] = std::move(col);
   }
-  json j = status_fields(id, label, b.status, b.reason, b.params_version, b.time_scale, b.t);
+  json j = status_json(id, label, b);
   j["samples"] = std::move(samples);
-  j["metrics"] = io::metrics_to_json(b.metrics);
-  j["lag_s"] = b.lag_s;
-  j["resyncs"] = b.resyncs;
+  add_progress(j, b);
   if (b.skipped > 0) j["skipped"] = b.skipped;
   return j;
 }

@@ -13,11 +13,13 @@ using nlohmann::json;
 
 // What every stream event and control answer starts from: id, label, status
 // (and why it diverged), params_version, time_scale, t.
-json status_json(const SessionView& v);
+json status_json(const std::string& id, const std::string& label, const SessionStatusView& v);
 // status_json plus the params in force and the on-reset keys still pending.
 json state_json(const SessionView& v);
 json summary_json(const SessionView& v);  // a row of GET /api/sessions
 json detail_json(const SessionView& v);   // GET /api/sessions/{id}
+// status_json plus the rows (columns of the streamed samples), the metrics,
+// the lag, and the samples skipped.
 json stream_event_json(const std::string& id, const std::string& label, const StreamBatch& b);
 
 // GET /api/schema: the parameter table (with the server's defaults), the
