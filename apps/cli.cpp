@@ -48,6 +48,23 @@ bool read_file(const std::string& path, std::string& out, std::string& error) {
   return true;
 }
 
+bool read_json_file(std::string_view flag, const std::string& path, nlohmann::json& out,
+                    std::vector<ParamError>& errors) {
+  const std::string key(flag);
+  std::string text, err;
+  if (!read_file(path, text, err)) {
+    errors.push_back({key, "--" + key + ": " + err});
+    return false;
+  }
+  io::ParsedJson parsed = io::parse_json_object(text);
+  if (!parsed.error.empty()) {
+    errors.push_back({key, "--" + key + " " + path + ": " + parsed.error});
+    return false;
+  }
+  out = std::move(parsed.value);
+  return true;
+}
+
 Parsed parse(int argc, const char* const* argv, std::span<const Flag> own_flags) {
   Parsed out;
   std::vector<std::pair<std::string, std::string>> table_flags;
@@ -103,19 +120,11 @@ Parsed parse(int argc, const char* const* argv, std::span<const Flag> own_flags)
   // The config file first, then flags override it.
   Params p;
   if (!config_path.empty()) {
-    std::string text, err;
-    if (!read_file(config_path, text, err)) {
-      out.errors.push_back({"config", "--config: " + err});
-      return out;
-    }
-    io::ParsedJson parsed = io::parse_json_object(text);
-    if (!parsed.error.empty()) {
-      out.errors.push_back({"config", "--config " + config_path + ": " + parsed.error});
-      return out;
-    }
+    nlohmann::json config;
+    if (!read_json_file("config", config_path, config, out.errors)) return out;
     // A config may carry a label (the web export does); it is not a parameter.
     static constexpr std::array<std::string_view, 1> kExtra = {"label"};
-    for (auto& e : io::set_from_json(parsed.value, p, kExtra)) {
+    for (auto& e : io::set_from_json(config, p, kExtra)) {
       out.errors.push_back({e.key, "--config " + config_path + ": " + e.message});
     }
     if (!out.errors.empty()) return out;

@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "sim/params.hpp"
 
 namespace usv::cli {
@@ -48,5 +50,10 @@ bool parse_whole(const std::string& text, long long lo, long long hi, long long&
 
 // Reads a whole file; false with a message on failure.
 bool read_file(const std::string& path, std::string& out, std::string& error);
+
+// Reads the JSON object in the file named by --`flag` into `out`; false with
+// the problem (a missing file, bad JSON, a duplicate key) added to `errors`.
+bool read_json_file(std::string_view flag, const std::string& path, nlohmann::json& out,
+                    std::vector<ParamError>& errors);
 
 }  // namespace usv::cli

@@ -126,14 +126,9 @@ int main(int argc, char** argv) {
   };
   std::vector<Frame> frames;
   if (!scene_path.empty() && args.errors.empty()) {
-    std::string text, err;
     usv::render::Scene given;
-    if (!cli::read_file(scene_path, text, err)) {
-      args.errors.push_back({"scene", "--scene: " + err});
-    } else if (io::ParsedJson parsed = io::parse_json_object(text); !parsed.error.empty()) {
-      args.errors.push_back({"scene", "--scene " + scene_path + ": " + parsed.error});
-    } else {
-      for (auto& e : io::scene_from_json(parsed.value, given)) {
+    if (io::json scene; cli::read_json_file("scene", scene_path, scene, args.errors)) {
+      for (auto& e : io::scene_from_json(scene, given)) {
         args.errors.push_back({e.key, "--scene " + scene_path + ": " + e.message});
       }
     }

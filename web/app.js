@@ -534,7 +534,6 @@ async function main() {
   state.order = schema.params;
   state.ship = schema.ship;
   state.streamCaps = schema.stream;
-  state.columns = schema.columns;
   state.buffer = new SampleBuffer(schema.stream.fields);
   const ts = $('time-scale');
   for (const v of TIME_SCALES.filter((x) => x >= schema.time_scale.min && x <= schema.time_scale.max)) {
