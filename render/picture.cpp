@@ -176,7 +176,7 @@ double Bound::value(const Angle& a) const {
 
 Bound bind(const Scene& sc) {
   Bound b{};
-  const double limit = sc.rudder_limit_deg > 0 ? sc.rudder_limit_deg : kDefaultRudderLimitDeg;
+  const double limit = rudder_limit(sc);
   const double err = std::remainder(sc.psi_deg - sc.psi_d_deg, 360.0);
   b.psi = sc.psi_deg;
   b.psi_d = sc.psi_d_deg;

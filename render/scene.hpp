@@ -21,9 +21,15 @@ struct Scene {
   std::vector<double> trail_psi_deg;  // past headings, oldest first
 };
 
+// The rudder's range: the limit in force, or the default range when none is set.
+inline double rudder_limit(const Scene& s) {
+  return s.rudder_limit_deg > 0 ? s.rudder_limit_deg : kDefaultRudderLimitDeg;
+}
+
 // True when the command exceeds what the rudder can do.
 inline bool saturated(const Scene& s) {
-  return s.rudder_command_deg > s.rudder_limit_deg || s.rudder_command_deg < -s.rudder_limit_deg;
+  const double limit = rudder_limit(s);
+  return s.rudder_command_deg > limit || s.rudder_command_deg < -limit;
 }
 
 // Top-down RGBA pixels, row 0 at the top.

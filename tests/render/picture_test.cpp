@@ -44,6 +44,16 @@ TEST(BindTest, RudderTurnRateAndSaturation) {
   EXPECT_EQ(b.command_side, -1);
 }
 
+TEST(BindTest, NoLimitSetMeansTheDefaultRangeForTheGaugeAndForSaturation) {
+  Scene s = scene(0, 0, 10, 10);
+  s.rudder_limit_deg = 0;  // as a --scene file or the dashboard may say it
+  Bound b = bind(s);
+  EXPECT_EQ(b.limit, kDefaultRudderLimitDeg);
+  EXPECT_FALSE(b.saturated);  // 10 deg is inside the default 35
+  s.rudder_command_deg = kDefaultRudderLimitDeg + 1;
+  EXPECT_TRUE(bind(s).saturated);
+}
+
 TEST(PictureTest, SaturatedOnlyShapesAppearOnlyWhenSaturated) {
   const auto calm = scene_triangles(scene(0, 0, 10, 10), 256, 256);
   const auto sat = scene_triangles(scene(0, 0, 35, 50), 256, 256);
