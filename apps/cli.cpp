@@ -1,5 +1,6 @@
 #include "apps/cli.hpp"
 
+#include <algorithm>
 #include <array>
 #include <fstream>
 #include <iostream>
@@ -24,6 +25,34 @@ int report_usage_errors(std::string_view program, const std::vector<ParamError>&
   for (const auto& e : errors) std::cerr << program << ": " << e.message << "\n";
   std::cerr << program << ": " << consequence << " (see --help)\n";
   return 2;
+}
+
+void parse_overrides(std::string_view flag, std::string_view text, Overrides& out, std::vector<ParamError>& errors) {
+  Overrides next;
+  const std::string name(flag);
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t end = std::min(text.find(',', begin), text.size());
+    const std::string_view item = text.substr(begin, end - begin);
+    const std::size_t eq = item.find('=');
+    if (eq == std::string_view::npos || eq == 0) {
+      errors.push_back({name, "--" + name + " takes KEY=VALUE[,KEY=VALUE...], e.g. chi=0 or chi_psi=0,chi_r=0; not '" +
+                                  std::string(item) + "'"});
+      return;
+    }
+    const std::string_view key = item.substr(0, eq);
+    Params probe;
+    if (auto e = set_param_from_text(probe, key, item.substr(eq + 1))) {
+      errors.push_back({name, "--" + name + ": " + e->message});
+      return;
+    }
+    if (auto e = next.set(key, find_param(key)->get(probe))) {
+      errors.push_back({name, "--" + name + ": " + e->message});
+      return;
+    }
+    begin = end + 1;
+  }
+  out = next;
 }
 
 bool parse_whole(const std::string& text, long long lo, long long hi, long long& out) {

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sim/comparison.hpp"
 #include "sim/params.hpp"
 
 namespace usv::cli {
@@ -44,6 +45,10 @@ std::string flags_help(std::span<const Flag> flags);
 // (see --help)"; returns 2, the exit status for bad input.
 int report_usage_errors(std::string_view program, const std::vector<ParamError>& errors,
                         std::string_view consequence = "nothing was written");
+
+// The comparison's overrides from "key=value[,key=value...]" (values as the
+// table's flags take them); on a problem adds it to `errors` and leaves `out`.
+void parse_overrides(std::string_view flag, std::string_view text, Overrides& out, std::vector<ParamError>& errors);
 
 // A whole decimal number in [lo, hi], the whole text.
 bool parse_whole(const std::string& text, long long lo, long long hi, long long& out);

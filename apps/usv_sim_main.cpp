@@ -22,8 +22,12 @@ namespace io = usv::io;
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 5> kFlags = {{
+constexpr std::array<cli::Flag, 6> kFlags = {{
     {"csv", "FILE|-", "one row per recorded sample (row k: t_k = k dt)"},
+    {"compare", "K=V[,K=V...]",
+     "run a comparison loop beside the main one: these keys changed, every other\n"
+     "shared (e.g. chi=0); adds cmp_ columns to --csv and to --sweep rows and a\n"
+     "\"compare\" object to --summary"},
     {"every", "N", "record samples k = 0, N, 2N, ... (default 1)"},
     {"summary", "FILE|-", "one JSON object of run metrics"},
     {"sweep", "K=A:B:N", "N runs with K from A to B inclusive; CSV summary rows to stdout"},
@@ -33,7 +37,7 @@ constexpr std::array<cli::Flag, 5> kFlags = {{
 void print_help() {
   std::cout << "usage: usv-sim [--<key> <value> ...] [--config FILE.json] [--csv FILE|-]\n"
                "               [--every N] [--summary FILE|-] [--sweep KEY=START:STOP:COUNT]\n"
-               "               [--threads N]\n\n"
+               "               [--threads N] [--compare KEY=VALUE[,KEY=VALUE...]]\n\n"
                "Simulates the quantized ESO/DSC heading controller on the Norrbin ship model.\n\n"
                "Output:\n"
             << cli::flags_help(kFlags) << "\nParameters (also accepted as keys of --config FILE.json):\n"
@@ -74,25 +78,30 @@ std::optional<ParamError> parse_sweep(const std::string& text, Sweep& sw) {
   return std::nullopt;
 }
 
-// Runs every point of the sweep on `threads` workers and prints one CSV row a run.
-int run_sweep(const Params& base, const Sweep& sw, unsigned threads) {
+// Runs every point of the sweep on `threads` workers and prints one CSV row a
+// run (with the comparison's metrics after the main loop's when there is one).
+int run_sweep(const Params& base, const Sweep& sw, const std::optional<usv::Overrides>& compare, unsigned threads) {
   std::vector<Params> runs(static_cast<std::size_t>(sw.count), base);
   std::vector<ParamError> errors;
   for (long long i = 0; i < sw.count; ++i) {
     sw.spec->set(runs[i], sw.value(i));
-    for (auto& e : usv::validate(runs[i])) {
-      errors.push_back({e.key, "sweep run " + std::to_string(i) + ": " + e.message});
-    }
+    auto problems = usv::validate(runs[i]);
+    if (problems.empty() && compare) problems = usv::validate_comparison(runs[i], *compare);
+    for (auto& e : problems) errors.push_back({e.key, "sweep run " + std::to_string(i) + ": " + e.message});
   }
   if (!errors.empty()) return fail_usage(errors);
 
-  std::vector<usv::RunResult> results(runs.size());
+  std::vector<usv::ComparedResult> results(runs.size());
   std::atomic<long long> next{0}, done{0};
   const bool progress = isatty(STDERR_FILENO) != 0;
   std::mutex progress_mutex;
   auto worker = [&] {
     for (long long i; (i = next.fetch_add(1)) < sw.count;) {
-      results[i] = usv::run(runs[i]);
+      if (compare) {
+        results[i] = usv::run(runs[i], *compare, [](const usv::Sample&, const usv::Sample*) {});
+      } else {
+        results[i].main = usv::run(runs[i]);
+      }
       const long long d = ++done;
       if (progress) {
         std::lock_guard lock(progress_mutex);
@@ -108,29 +117,9 @@ int run_sweep(const Params& base, const Sweep& sw, unsigned threads) {
   for (auto& t : pool) t.join();
   if (progress) std::fprintf(stderr, "\n");
 
-  std::string out = std::string(sw.spec->key) +
-                    ",steps,executions_tau,executions_q_tau,messages_q_psi,messages_q_r,"
-                    "messages_q_tau,rms_heading_error,max_abs_heading_error,diverged,reason,"
-                    "bits_fixed_q_psi,bits_fixed_q_r,bits_fixed_q_tau,bits_delta_q_psi,bits_delta_q_r,"
-                    "bits_delta_q_tau,bits_per_s_fixed,bits_per_s_delta\n";
+  std::string out = io::sweep_header(sw.spec->key, compare.has_value());
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const auto& r = results[i];
-    const auto& m = r.metrics;
-    out += usv::format_number(sw.spec->get(runs[i])) + ',' + std::to_string(r.steps) + ',' +
-           std::to_string(m.executions_tau) + ',' + std::to_string(m.executions_q_tau) + ',' +
-           std::to_string(m.q_psi.messages) + ',' + std::to_string(m.q_r.messages) + ',' +
-           std::to_string(m.q_tau.messages) + ',' + usv::format_number(m.rms_heading_error) + ',' +
-           usv::format_number(m.max_abs_heading_error) + ',' +
-           (r.status == usv::RunStatus::kDiverged ? "true" : "false") + ",\"" + r.divergence_reason + "\"";
-    const long long fixed = m.q_psi.bits_fixed + m.q_r.bits_fixed + m.q_tau.bits_fixed;
-    const long long delta = m.q_psi.bits_delta + m.q_r.bits_delta + m.q_tau.bits_delta;
-    for (long long v : {m.q_psi.bits_fixed, m.q_r.bits_fixed, m.q_tau.bits_fixed, m.q_psi.bits_delta,
-                        m.q_r.bits_delta, m.q_tau.bits_delta}) {
-      out += ',' + std::to_string(v);
-    }
-    const double seconds = m.duration_s > 0 ? m.duration_s : 1.0;
-    out += ',' + usv::format_number(static_cast<double>(fixed) / seconds) + ',' +
-           usv::format_number(static_cast<double>(delta) / seconds) + '\n';
+    io::append_sweep_row(out, sw.spec->get(runs[i]), results[i].main, compare ? &results[i].comparison : nullptr);
   }
   std::fwrite(out.data(), 1, out.size(), stdout);
   return 0;
@@ -159,11 +148,16 @@ int main(int argc, char** argv) {
     return 0;
   }
   std::string csv_path, summary_path, sweep_text;
+  std::optional<usv::Overrides> compare;
   long long every = 1, threads = std::max(1u, std::thread::hardware_concurrency());
   for (const auto& [name, value] : args.other) {
     if (name == "csv") csv_path = value;
     if (name == "summary") summary_path = value;
     if (name == "sweep") sweep_text = value;
+    if (name == "compare") {
+      compare.emplace();
+      cli::parse_overrides(name, value, *compare, args.errors);
+    }
     if (name == "every" && !cli::parse_whole(value, 1, 1'000'000'000, every)) {
       args.errors.push_back({"every", "--every must be a whole number of at least 1"});
     }
@@ -178,8 +172,11 @@ int main(int argc, char** argv) {
       args.errors.push_back({"sweep", "--sweep writes its own CSV to stdout; drop --csv/--summary"});
     }
   }
+  if (compare && args.errors.empty() && sweep_text.empty()) {
+    for (auto& e : usv::validate_comparison(args.params, *compare)) args.errors.push_back(e);
+  }
   if (!args.errors.empty()) return fail_usage(args.errors);
-  if (!sweep_text.empty()) return run_sweep(args.params, sweep, static_cast<unsigned>(threads));
+  if (!sweep_text.empty()) return run_sweep(args.params, sweep, compare, static_cast<unsigned>(threads));
 
   // Without an output flag, the summary goes to stdout.
   if (csv_path.empty() && summary_path.empty()) summary_path = "-";
@@ -195,21 +192,44 @@ int main(int argc, char** argv) {
   }
 
   std::string buffer;
-  if (!csv_path.empty()) buffer = io::csv_header();
-  const usv::RunResult result = usv::run(args.params, [&](const usv::Sample& s) {
-    if (csv_path.empty() || s.k % every != 0) return;
-    io::append_csv_row(buffer, s, args.params);
+  if (!csv_path.empty()) buffer = io::csv_header(compare.has_value());
+  auto flush_if_large = [&] {
     if (buffer.size() > (1u << 20)) {
       csv.stream().write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
       buffer.clear();
     }
-  });
-  if (!csv_path.empty()) {
+  };
+  const bool rows = !csv_path.empty();
+  usv::RunResult result;
+  std::optional<usv::RunResult> compared;
+  if (compare) {
+    const Params cmp_params = compare->apply(args.params);
+    const usv::ComparedResult r =
+        usv::run(args.params, *compare, [&](const usv::Sample& s, const usv::Sample* c) {
+          if (!rows || s.k % every != 0) return;
+          io::append_csv_row(buffer, s, args.params, c, cmp_params);
+          flush_if_large();
+        });
+    result = r.main;
+    compared = r.comparison;
+  } else {
+    result = usv::run(args.params, [&](const usv::Sample& s) {
+      if (!rows || s.k % every != 0) return;
+      io::append_csv_row(buffer, s, args.params);
+      flush_if_large();
+    });
+  }
+  if (rows) {
     csv.stream().write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
     csv.stream().flush();
   }
   if (!summary_path.empty()) {
-    summary.stream() << io::summary_to_json(args.params, result).dump(2) << "\n";
+    io::json j = io::summary_to_json(args.params, result);
+    if (compared) j["compare"] = io::comparison_summary_to_json(args.params, *compare, *compared);
+    summary.stream() << j.dump(2) << "\n";
+  }
+  if (compared && compared->status == usv::RunStatus::kDiverged) {
+    std::cerr << "usv-sim: the comparison diverged (the main loop went on): " << compared->divergence_reason << "\n";
   }
   if (result.status == usv::RunStatus::kDiverged) {
     std::cerr << "usv-sim: the run diverged: " << result.divergence_reason << "\n";

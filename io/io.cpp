@@ -19,6 +19,22 @@ bool is_extra(std::string_view key, std::span<const std::string_view> extra) {
 
 }  // namespace
 
+std::optional<ParamError> value_from_json(const ParamSpec& spec, const json& value, double& out) {
+  const std::string key(spec.key);
+  if (spec.type == ParamType::kChoice) {
+    if (!value.is_string()) return ParamError{key, key + " must be a string naming one of its choices."};
+    Params probe;
+    if (auto e = set_param_from_text(probe, key, value.get_ref<const std::string&>())) return e;
+    out = spec.get(probe);
+    return std::nullopt;
+  }
+  if (!value.is_number()) return ParamError{key, key + " must be a number."};
+  const double v = value.get<double>();
+  if (!std::isfinite(v)) return ParamError{key, key + " must be a finite number."};
+  out = v;
+  return std::nullopt;
+}
+
 ParsedJson parse_json_object(std::string_view text) {
   ParsedJson out;
   // Duplicate top-level keys would silently keep the last one: refuse them.
@@ -57,23 +73,9 @@ std::vector<ParamError> set_from_json(const json& obj, Params& base,
         errors.push_back({key, "'" + key + "' is not a parameter (see GET /api/schema)."});
         continue;
       }
-      if (spec->type == ParamType::kChoice) {
-        if (!value.is_string()) {
-          errors.push_back({key, key + " must be a string naming one of its choices."});
-          continue;
-        }
-        if (auto e = set_param_from_text(p, key, value.get_ref<const std::string&>())) {
-          errors.push_back(*e);
-        }
-        continue;
-      }
-      if (!value.is_number()) {
-        errors.push_back({key, key + " must be a number."});
-        continue;
-      }
-      const double v = value.get<double>();
-      if (!std::isfinite(v)) {
-        errors.push_back({key, key + " must be a finite number."});
+      double v = 0;
+      if (auto e = value_from_json(*spec, value, v)) {
+        errors.push_back(*e);
         continue;
       }
       spec->set(p, v);
@@ -90,6 +92,39 @@ std::vector<ParamError> apply_json(const json& obj, Params& base,
   if (errors.empty()) errors = validate(p);
   if (errors.empty()) base = p;
   return errors;
+}
+
+std::vector<ParamError> overrides_from_json(const json& obj, Overrides& o, bool null_erases) {
+  if (!obj.is_object()) return {{"", "Expected a JSON object of the comparison's parameters, such as {\"chi\": 0}."}};
+  std::vector<ParamError> errors;
+  Overrides next = o;
+  for (const auto& [key, value] : obj.items()) {
+    if (value.is_null() && null_erases) {
+      next.erase(key);
+      continue;
+    }
+    const ParamSpec* spec = find_param(key);
+    double v = 0;
+    if (spec == nullptr) {
+      errors.push_back({key, "'" + key + "' is not a parameter (see GET /api/schema)."});
+    } else if (auto e = value_from_json(*spec, value, v)) {
+      errors.push_back(*e);
+    } else if (auto refused = next.set(key, v)) {
+      errors.push_back(*refused);
+    }
+  }
+  if (errors.empty()) o = next;
+  return errors;
+}
+
+json overrides_to_json(const Overrides& o) {
+  json j = json::object();
+  Params values;
+  for (const Override& item : o.items()) {
+    item.spec->set(values, item.value);
+    j[std::string(item.spec->key)] = param_to_json(values, *item.spec);
+  }
+  return j;
 }
 
 json param_to_json(const Params& p, const ParamSpec& spec) {
@@ -145,6 +180,7 @@ json metrics_to_json(const Metrics& m) {
       {"error_samples", m.error_samples},
       {"rms_heading_error", m.rms_heading_error},
       {"max_abs_heading_error", m.max_abs_heading_error},
+      {"max_abs_tau", m.max_abs_tau},
       {"max_abs_tau_gap", m.max_abs_tau_gap},
       {"lemma3_ratio_max", m.lemma3_ratio_max},
       {"f_star", m.f_star},
@@ -199,6 +235,12 @@ json summary_to_json(const Params& p, const RunResult& r) {
   return j;
 }
 
+json comparison_summary_to_json(const Params& main, const Overrides& o, const RunResult& r) {
+  json j = summary_to_json(o.apply(main), r);
+  j["overrides"] = overrides_to_json(o);
+  return j;
+}
+
 json columns_to_json() {
   json rows = json::array();
   for (const SampleColumn& c : kSampleColumns) {
@@ -218,23 +260,92 @@ json sample_to_json(const Sample& s, const Params& p) {
   return j;
 }
 
-void append_csv_row(std::string& out, const Sample& s, const Params& p) {
+namespace {
+
+void append_fields(std::string& out, const Sample& s, const Params& p) {
   bool first = true;
   for (const SampleColumn& c : kSampleColumns) {
     if (!first) out += ',';
     first = false;
     out += format_number(c.value(s, p));
   }
+}
+
+void append_names(std::string& out, std::string_view prefix) {
+  for (const SampleColumn& c : kSampleColumns) {
+    if (!out.empty()) out += ',';
+    out.append(prefix).append(c.name);
+  }
+}
+
+}  // namespace
+
+void append_csv_row(std::string& out, const Sample& s, const Params& p) {
+  append_fields(out, s, p);
   out += '\n';
 }
 
-std::string csv_header() {
+void append_csv_row(std::string& out, const Sample& s, const Params& p, const Sample* cmp, const Params& cmp_p) {
+  append_fields(out, s, p);
+  out += ',';
+  if (cmp != nullptr) {
+    append_fields(out, *cmp, cmp_p);
+  } else {
+    out.append(kSampleColumns.size() - 1, ',');  // the comparison has diverged: empty fields
+  }
+  out += '\n';
+}
+
+std::string csv_header(bool with_comparison) {
   std::string h;
-  for (const SampleColumn& c : kSampleColumns) {
-    if (!h.empty()) h += ',';
-    h += c.name;
+  append_names(h, "");
+  if (with_comparison) append_names(h, kComparisonPrefix);
+  return h + '\n';
+}
+
+// The metric columns of a sweep row, after the swept key.
+constexpr std::string_view kSweepMetricNames[] = {
+    "steps", "executions_tau", "executions_q_tau", "messages_q_psi", "messages_q_r", "messages_q_tau",
+    "rms_heading_error", "max_abs_heading_error", "diverged", "reason", "bits_fixed_q_psi", "bits_fixed_q_r",
+    "bits_fixed_q_tau", "bits_delta_q_psi", "bits_delta_q_r", "bits_delta_q_tau", "bits_per_s_fixed",
+    "bits_per_s_delta"};
+
+std::string sweep_header(std::string_view key, bool with_comparison) {
+  std::string h(key);
+  for (std::string_view name : kSweepMetricNames) h.append(",").append(name);
+  if (with_comparison) {
+    for (std::string_view name : kSweepMetricNames) h.append(",").append(kComparisonPrefix).append(name);
   }
   return h + '\n';
+}
+
+namespace {
+
+void append_sweep_fields(std::string& out, const RunResult& r) {
+  const Metrics& m = r.metrics;
+  out += ',' + std::to_string(r.steps) + ',' + std::to_string(m.executions_tau) + ',' +
+         std::to_string(m.executions_q_tau) + ',' + std::to_string(m.q_psi.messages) + ',' +
+         std::to_string(m.q_r.messages) + ',' + std::to_string(m.q_tau.messages) + ',' +
+         format_number(m.rms_heading_error) + ',' + format_number(m.max_abs_heading_error) + ',' +
+         (r.status == RunStatus::kDiverged ? "true" : "false") + ",\"" + r.divergence_reason + "\"";
+  const long long fixed = m.q_psi.bits_fixed + m.q_r.bits_fixed + m.q_tau.bits_fixed;
+  const long long delta = m.q_psi.bits_delta + m.q_r.bits_delta + m.q_tau.bits_delta;
+  for (long long v : {m.q_psi.bits_fixed, m.q_r.bits_fixed, m.q_tau.bits_fixed, m.q_psi.bits_delta,
+                      m.q_r.bits_delta, m.q_tau.bits_delta}) {
+    out += ',' + std::to_string(v);
+  }
+  const double seconds = m.duration_s > 0 ? m.duration_s : 1.0;
+  out += ',' + format_number(static_cast<double>(fixed) / seconds) + ',' +
+         format_number(static_cast<double>(delta) / seconds);
+}
+
+}  // namespace
+
+void append_sweep_row(std::string& out, double value, const RunResult& r, const RunResult* cmp) {
+  out += format_number(value);
+  append_sweep_fields(out, r);
+  if (cmp != nullptr) append_sweep_fields(out, *cmp);
+  out += '\n';
 }
 
 namespace {

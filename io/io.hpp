@@ -6,12 +6,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "render/scene.hpp"
+#include "sim/comparison.hpp"
 #include "sim/params.hpp"
 #include "sim/simulation.hpp"
 
@@ -39,6 +41,18 @@ std::vector<ParamError> set_from_json(const json& obj, Params& base,
 std::vector<ParamError> apply_json(const json& obj, Params& base,
                                    std::span<const std::string_view> extra_keys = {});
 
+// One parameter's JSON value as the table's double (a choice's index), with
+// the key and type checks of set_from_json.
+std::optional<ParamError> value_from_json(const ParamSpec& spec, const json& value, double& out);
+
+// Applies a JSON object of the comparison's parameters to `o`: every key a
+// parameter the comparison may override, values typed as in set_from_json;
+// with null_erases, a null value removes that override. On any problem
+// returns every problem and leaves `o` unchanged. Ranges are
+// validate_comparison()'s (the caller knows the main loop's parameters).
+std::vector<ParamError> overrides_from_json(const json& obj, Overrides& o, bool null_erases);
+json overrides_to_json(const Overrides& o);
+
 json params_to_json(const Params& p);
 // One parameter's value: a number, or a choice's name.
 json param_to_json(const Params& p, const ParamSpec& spec);
@@ -51,6 +65,10 @@ json errors_to_json(const std::vector<ParamError>& errors);
 // The summary object the CLI writes for a run.
 json summary_to_json(const Params& p, const RunResult& r);
 
+// The comparison's summary: summary_to_json of its combined parameters, and
+// its overrides.
+json comparison_summary_to_json(const Params& main, const Overrides& o, const RunResult& r);
+
 // The sample-column table as JSON rows (name, unit, label, description,
 // streamed), for the schema.
 json columns_to_json();
@@ -58,8 +76,16 @@ json columns_to_json();
 json sample_to_json(const Sample& s, const Params& p);
 
 // CSV of the sample-column table: the header line and one row a sample.
-std::string csv_header();
+// With a comparison, its columns follow, each name with kComparisonPrefix,
+// and a row whose comparison has diverged leaves them empty (cmp null).
+std::string csv_header(bool with_comparison = false);
 void append_csv_row(std::string& out, const Sample& s, const Params& p);
+void append_csv_row(std::string& out, const Sample& s, const Params& p, const Sample* cmp, const Params& cmp_p);
+
+// A sweep's CSV: one row a run, the swept key's value then the run's metrics
+// (and, with a comparison, the comparison's, each name with kComparisonPrefix).
+std::string sweep_header(std::string_view key, bool with_comparison);
+void append_sweep_row(std::string& out, double value, const RunResult& r, const RunResult* cmp);
 
 // The ship picture's shapes (render/picture.hpp) as JSON: colours as
 // [r, g, b, a] in 0..1, frames and elements with their fields by name.

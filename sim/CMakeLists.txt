@@ -1,6 +1,7 @@
 # The pure simulation library: no I/O, threads, clocks, JSON or globals.
 add_library(usv_sim
   params.cpp
+  comparison.cpp
   metrics.cpp
   simulation.cpp
   lyapunov.cpp

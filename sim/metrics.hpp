@@ -52,6 +52,7 @@ struct Metrics {
   long long error_samples = 0;
   double rms_heading_error = 0;
   double max_abs_heading_error = 0;
+  double max_abs_tau = 0;  // largest |tau| over the same samples
   // Lemma 3 (after settle_time): largest |tau - tau_bar|, and the largest ratio
   // of |tau - tau_bar| to the right side of eq. (42) measured at the same sample.
   double max_abs_tau_gap = 0;
@@ -161,6 +162,7 @@ inline void MetricsAccumulator::Coder::message(double q, double step, double spa
   sum_sq_error_ += e * e;
   ++m_.error_samples;
   m_.max_abs_heading_error = std::max(m_.max_abs_heading_error, std::fabs(e));
+  m_.max_abs_tau = std::max(m_.max_abs_tau, std::fabs(s.tau));
 
   // Lemma 3: tau - tau_bar against the right side of eq. (42), taken times b
   // so that only a new largest ratio divides.

@@ -76,7 +76,7 @@ const std::array kTable = {
              "The controller counts one execution each time the command moves this far "
              "from the last value sent (send-on-delta)."),
     USV_REAL(settle_time, "s", 0.0, 36000.0, 1.0, kLive,
-             "Tracking-error metrics (RMS, max) use only samples from this time on."),
+             "Tracking-error metrics (RMS, max) and the largest |tau| use only samples from this time on."),
     USV_REAL(rudder_limit, "deg", 0.0, 90.0, 0.5, kLive,
              "Largest rudder angle the actuator can reach; 0 means unlimited."),
     USV_REAL(rudder_rate_limit, "deg/s", 0.0, 1000.0, 1.0, kLive,

@@ -92,6 +92,11 @@ struct RunResult {
   long long steps = 0;  // RK4 steps taken (samples seen minus one)
 };
 
+// Where a run stands: its metrics, status and steps so far.
+inline RunResult run_result(const Simulation& sim) {
+  return {sim.metrics(), sim.status(), sim.divergence_reason(), sim.sample().k};
+}
+
 // Runs samples k = 0 .. round(duration/dt), calling on_sample(const Sample&)
 // for each, and stops early if the loop diverges.
 template <class OnSample>
@@ -102,7 +107,7 @@ RunResult run(const Params& params, OnSample&& on_sample) {
     sim.step();
     if (sim.status() == RunStatus::kRunning) on_sample(sim.sample());
   }
-  return {sim.metrics(), sim.status(), sim.divergence_reason(), sim.sample().k};
+  return run_result(sim);
 }
 
 inline RunResult run(const Params& params) {

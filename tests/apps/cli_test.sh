@@ -60,4 +60,26 @@ check "sweep chi sets the three steps" "awk -F, 'NR==2 && \$12 == 64*\$5 && \$13
 "$sim" --sweep chi=0:2:3 >"$tmp/s2.csv" 2>/dev/null
 check "sweep out of range exits 2, prints nothing" "[ $? -eq 2 ] && [ ! -s $tmp/s2.csv ]"
 
+# The comparison lane: its columns are the run of the combined parameters.
+"$sim" --duration 3 --compare chi=0,epsilon=0.02 --csv "$tmp/cmp.csv" --summary "$tmp/cmp.json"
+check "compare exits 0" "[ $? -eq 0 ]"
+"$sim" --duration 3 --chi 0 --epsilon 0.02 --csv "$tmp/alone.csv" --summary "$tmp/alone.json"
+n=$(head -1 "$tmp/alone.csv" | tr ',' '\n' | wc -l)
+check "compare csv: main columns then cmp_ columns" "head -1 $tmp/cmp.csv | grep -q '^t,psi,.*,xbar2_gap_bound,cmp_t,cmp_psi,.*,cmp_xbar2_gap_bound$'"
+check "compare csv: the main columns are the run alone" "\"$sim\" --duration 3 --csv - | cmp -s - <(cut -d, -f1-$n $tmp/cmp.csv)"
+check "compare csv: the cmp_ columns are the combined run alone" "tail -n +2 $tmp/cmp.csv | cut -d, -f$((n + 1))- | cmp -s - <(tail -n +2 $tmp/alone.csv)"
+check "compare summary: its overrides and metrics" "node -e \"const fs=require('fs'); const c=JSON.parse(fs.readFileSync('$tmp/cmp.json')), a=JSON.parse(fs.readFileSync('$tmp/alone.json')); process.exit(JSON.stringify(c.compare.overrides)==='{\\\"chi\\\":0,\\\"epsilon\\\":0.02}' && c.compare.executions_q_tau===a.executions_q_tau && c.compare.rms_heading_error===a.rms_heading_error && c.executions_q_tau!==a.executions_q_tau ? 0 : 1)\""
+"$sim" --duration 2 --sweep chi=0:0.02:3 --compare epsilon=0.02 >"$tmp/sc.csv"
+"$sim" --duration 2 --sweep chi=0:0.02:3 --epsilon 0.02 >"$tmp/se.csv"
+check "sweep with compare: cmp_ columns after the main ones" "head -1 $tmp/sc.csv | grep -q '^chi,steps,.*,bits_per_s_delta,cmp_steps,.*,cmp_bits_per_s_delta$'"
+check "sweep with compare: cmp_ columns are the combined sweep" "tail -n +2 $tmp/sc.csv | cut -d, -f20- | cmp -s - <(tail -n +2 $tmp/se.csv | cut -d, -f2-)"
+for bad in "--compare dt=0.002" "--compare duration=5" "--compare nope=1" "--compare chi" "--compare chi=x" "--compare epsilon=0.0001" "--compare chi=2"; do
+  # shellcheck disable=SC2086
+  "$sim" $bad --csv "$tmp/badc.csv" 2>"$tmp/errc"
+  rc=$?
+  check "'$bad' exits 2, writes nothing, explains" "[ $rc -eq 2 ] && [ ! -e $tmp/badc.csv ] && [ -s $tmp/errc ]"
+done
+"$sim" --duration 5 --dt 0.005 --compare epsilon=0.005 --summary "$tmp/cd.json" 2>"$tmp/cderr"
+check "a comparison that diverges alone: exit 0, the main loop completes" "[ $? -eq 0 ] && grep -q 'comparison diverged' $tmp/cderr && node -e \"const j=JSON.parse(require('fs').readFileSync('$tmp/cd.json')); process.exit(j.steps===1000 && !j.diverged && j.compare.diverged && j.compare.steps<1000 ? 0 : 1)\""
+
 [ "$fails" -eq 0 ]

@@ -1,0 +1,113 @@
+#include "sim/comparison.hpp"
+
+#include <algorithm>
+#include <string>
+
+namespace usv {
+
+bool shared_with_comparison(const ParamSpec& spec) { return spec.key == "dt" || spec.key == "duration"; }
+
+Overrides Overrides::unquantized() {
+  Overrides o;
+  o.set("chi", 0.0);
+  return o;
+}
+
+std::optional<ParamError> Overrides::set(std::string_view key, double value) {
+  const ParamSpec* spec = find_param(key);
+  if (spec == nullptr) {
+    return ParamError{std::string(key), std::string("'").append(key).append("' is not a parameter.")};
+  }
+  if (shared_with_comparison(*spec)) {
+    return ParamError{std::string(key), std::string("The comparison runs on the main loop's samples: ")
+                                            .append(key)
+                                            .append(" is shared by both loops and cannot be overridden.")};
+  }
+  const auto table = param_table();
+  const auto index = [&](const ParamSpec* s) { return s - table.data(); };
+  auto it = std::find_if(items_.begin(), items_.end(), [&](const Override& o) { return index(o.spec) >= index(spec); });
+  if (it != items_.end() && it->spec == spec) {
+    it->value = value;
+  } else {
+    items_.insert(it, Override{spec, value});
+  }
+  return std::nullopt;
+}
+
+void Overrides::erase(std::string_view key) {
+  std::erase_if(items_, [&](const Override& o) { return o.spec->key == key; });
+}
+
+Params Overrides::apply(const Params& main) const {
+  Params p = main;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const Override& o : items_) {
+      if (apply_pass(o.spec->key) == pass) o.spec->set(p, o.value);
+    }
+  }
+  return p;
+}
+
+Overrides Overrides::inverse(const Params& main) const {
+  Overrides back;
+  for (const Override& o : items_) {
+    back.set(o.spec->key, o.spec->get(main));
+    for (std::string_view key : o.spec->sets) back.set(key, find_param(key)->get(main));
+  }
+  return back;
+}
+
+std::vector<ParamError> validate_comparison(const Params& main, const Overrides& o) {
+  std::vector<ParamError> errors = validate(o.apply(main));
+  for (ParamError& e : errors) e.message = "In the comparison: " + e.message;
+  return errors;
+}
+
+Lockstep::Lockstep(const Params& main, const std::optional<Overrides>& comparison) : main_(main) {
+  if (comparison) {
+    overrides_ = *comparison;
+    cmp_.emplace(overrides_.apply(main));
+  }
+}
+
+void Lockstep::step() {
+  if (main_.status() != RunStatus::kRunning) return;
+  main_.step();
+  if (cmp_ && main_.status() == RunStatus::kRunning) cmp_->step();  // a diverged comparison ignores it
+}
+
+void Lockstep::apply_live(const Params& main) {
+  main_.apply_live(main);
+  if (cmp_) cmp_->apply_live(overrides_.apply(main));
+}
+
+void Lockstep::set_comparison(const Overrides& o, const Params& requested) {
+  overrides_ = o;
+  cmp_from_k_ = main_.sample().k;
+  if (cmp_from_k_ == 0) {
+    cmp_.emplace(o.apply(main_.params()));
+  } else {
+    cmp_.emplace(main_);
+  }
+  cmp_->apply_live(o.apply(requested));
+}
+
+void Lockstep::change_comparison(const Overrides& o, const Params& requested) {
+  overrides_ = o;
+  cmp_->apply_live(o.apply(requested));
+}
+
+void Lockstep::clear_comparison() {
+  cmp_.reset();
+  overrides_ = Overrides{};
+  cmp_from_k_ = 0;
+}
+
+void Lockstep::swap(Params& requested) {
+  const Overrides back = overrides_.inverse(requested);
+  requested = overrides_.apply(requested);
+  overrides_ = back;
+  std::swap(main_, *cmp_);
+}
+
+}  // namespace usv
