@@ -166,12 +166,19 @@ void HttpServer::Impl::routes() {
       label = body["label"];
     }
     Params p = options.defaults;
-    static constexpr std::string_view kExtra[] = {"label"};
+    static constexpr std::string_view kExtra[] = {"label", "compare"};
     if (auto errors = io::apply_json(body, p, kExtra); !errors.empty()) {
       send_param_errors(res, errors);
       return;
     }
-    auto s = manager.create(p, label, Clock::now());
+    std::optional<Overrides> compare;
+    if (body.contains("compare")) {
+      compare.emplace();
+      auto errors = io::overrides_from_json(body["compare"], *compare, false);
+      if (errors.empty()) errors = validate_comparison(p, *compare);
+      if (!errors.empty()) return send_param_errors(res, errors);
+    }
+    auto s = manager.create(p, label, Clock::now(), compare);
     if (!s) {
       send_error(res, 503, "The server already runs its maximum of " +
                                std::to_string(options.max_sessions) +
@@ -213,6 +220,51 @@ void HttpServer::Impl::routes() {
                if (!errors.empty()) return send_param_errors(res, errors);
                send_json(res, 200, state_json(s->view()));
              });
+
+  // The comparison lane: PUT sets (or replaces) it, with the overrides in
+  // the body (an empty body: the default, chi = 0); PATCH changes some of
+  // its overrides (null removes one); DELETE removes it; swap exchanges it
+  // with the main loop.
+  http.Put(R"(/api/sessions/([0-9a-f]+)/comparison)",
+           [this](const httplib::Request& req, httplib::Response& res) {
+             auto s = authorized(req, res);
+             json body;
+             if (!s || !body_object(req, res, true, body)) return;
+             Overrides o = req.body.empty() ? Overrides::unquantized() : Overrides{};
+             auto errors = io::overrides_from_json(body, o, false);
+             if (errors.empty()) errors = s->set_comparison(o);
+             if (!errors.empty()) return send_param_errors(res, errors);
+             send_json(res, 200, state_json(s->view()));
+           });
+
+  http.Patch(R"(/api/sessions/([0-9a-f]+)/comparison)",
+             [this](const httplib::Request& req, httplib::Response& res) {
+               auto s = authorized(req, res);
+               json body;
+               if (!s || !body_object(req, res, false, body)) return;
+               const auto errors =
+                   s->edit_comparison([&body](Overrides& o) { return io::overrides_from_json(body, o, true); });
+               if (!errors) return send_error(res, 409, "This session has no comparison: PUT one first.");
+               if (!errors->empty()) return send_param_errors(res, *errors);
+               send_json(res, 200, state_json(s->view()));
+             });
+
+  http.Delete(R"(/api/sessions/([0-9a-f]+)/comparison)",
+              [this](const httplib::Request& req, httplib::Response& res) {
+                auto s = authorized(req, res);
+                if (!s) return;
+                if (!s->clear_comparison()) return send_error(res, 404, "This session has no comparison.");
+                res.status = 204;
+              });
+
+  http.Post(R"(/api/sessions/([0-9a-f]+)/comparison/swap)",
+            [this](const httplib::Request& req, httplib::Response& res) {
+              auto s = authorized(req, res);
+              if (!s) return;
+              const ControlResult r = s->swap_comparison();
+              if (r.http_status != 200) return send_error(res, r.http_status, r.error);
+              send_json(res, 200, state_json(s->view()));
+            });
 
   http.Post(R"(/api/sessions/([0-9a-f]+)/control)",
             [this](const httplib::Request& req, httplib::Response& res) {

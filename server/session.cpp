@@ -41,15 +41,16 @@ std::string random_hex(std::size_t bytes) {
 }
 
 Session::Session(std::string id, std::string token, std::string label, const Params& params,
-                 Clock::time_point now)
+                 Clock::time_point now, const std::optional<Overrides>& comparison)
     : id_(std::move(id)),
       token_(std::move(token)),
       label_(std::move(label)),
       created_(std::chrono::system_clock::now()),
       requested_(params),
-      sim_(std::make_unique<Simulation>(params)),
+      run_(std::make_unique<Lockstep>(params, comparison)),
       ring_(kRingCapacity),
       last_used_(now) {
+  if (comparison) cmp_ring_ = SampleRing(kRingCapacity);
   record_latest();
   reanchor(now);
 }
@@ -64,11 +65,30 @@ bool Session::token_matches(const std::string& token) const {
 
 void Session::reanchor(Clock::time_point now) {
   anchor_wall_ = now;
-  anchor_k_ = sim_->sample().k;
+  anchor_k_ = run_->main().sample().k;
   lag_s_ = 0;
 }
 
-void Session::record_latest() { ring_.push(sim_->sample().k, stream_row(sim_->sample(), sim_->params())); }
+void Session::record_latest() {
+  const Simulation& main = run_->main();
+  ring_.push(main.sample().k, stream_row(main.sample(), main.params()));
+  const Simulation* cmp = run_->comparison();
+  if (cmp != nullptr && cmp->status() == RunStatus::kRunning) {
+    cmp_ring_.push(cmp->sample().k, stream_row(cmp->sample(), cmp->params()));
+  }
+}
+
+void Session::step_locked() {
+  const Simulation* cmp = run_->comparison();
+  const bool cmp_was_running = cmp != nullptr && cmp->status() == RunStatus::kRunning;
+  run_->step();
+  if (run_->main().status() == RunStatus::kDiverged) {
+    status_ = SessionStatus::kDiverged;
+    return;
+  }
+  record_latest();
+  if (cmp_was_running && cmp->status() == RunStatus::kDiverged) changed();  // it says so at once
+}
 
 void Session::changed() {
   ++change_version_;
@@ -78,21 +98,19 @@ void Session::changed() {
 void Session::advance(Clock::time_point now, long long max_steps) {
   std::lock_guard lock(m_);
   if (status_ != SessionStatus::kRunning) return;
-  const double dt = sim_->params().dt;
+  const double dt = run_->main().params().dt;
   const double elapsed_s = std::chrono::duration<double>(now - anchor_wall_).count();
   // A sample is due once its time has come; the millionth of a sample keeps
   // float rounding (1.0 / 0.001 = 999.99...) from holding it back a tick.
   const long long target_k = anchor_k_ + static_cast<long long>(elapsed_s * time_scale_ / dt + 1e-6);
-  for (long long budget = std::min(target_k - sim_->sample().k, max_steps); budget > 0; --budget) {
-    sim_->step();
-    if (sim_->status() == RunStatus::kDiverged) {
-      status_ = SessionStatus::kDiverged;
+  for (long long budget = std::min(target_k - run_->main().sample().k, max_steps); budget > 0; --budget) {
+    step_locked();
+    if (status_ == SessionStatus::kDiverged) {
       changed();
       return;
     }
-    record_latest();
   }
-  lag_s_ = std::max(0.0, static_cast<double>(target_k - sim_->sample().k) * dt / time_scale_);
+  lag_s_ = std::max(0.0, static_cast<double>(target_k - run_->main().sample().k) * dt / time_scale_);
   if (lag_s_ > kResyncLag_s) {  // fell behind: resync rather than burst
     ++resyncs_;
     reanchor(now);
@@ -103,9 +121,10 @@ std::vector<ParamError> Session::patch_params(const std::function<std::vector<Pa
   std::lock_guard lock(m_);
   Params next = requested_;
   std::vector<ParamError> errors = edit(next);
+  if (errors.empty() && run_->has_comparison()) errors = validate_comparison(next, *run_->overrides());
   if (!errors.empty()) return errors;
   requested_ = next;
-  sim_->apply_live(requested_);  // between two steps: the pacer holds this lock while stepping
+  run_->apply_live(requested_);  // between two steps: the pacer holds this lock while stepping
   ++params_version_;
   changed();
   return {};
@@ -133,10 +152,15 @@ ControlResult Session::control(Action action, std::optional<double> time_scale, 
       }
       break;
     case Action::kReset: {
-      const bool pending = requested_ != sim_->params();
-      sim_ = std::make_unique<Simulation>(requested_);
+      const Simulation* cmp = run_->comparison();
+      const bool pending = requested_ != run_->main().params() ||
+                           (cmp != nullptr && run_->overrides()->apply(requested_) != cmp->params());
+      std::optional<Overrides> overrides;
+      if (run_->has_comparison()) overrides = *run_->overrides();
+      run_ = std::make_unique<Lockstep>(requested_, overrides);
       if (pending) ++params_version_;
       ring_.clear();
+      cmp_ring_.clear();
       record_latest();
       status_ = SessionStatus::kRunning;
       resyncs_ = 0;
@@ -146,27 +170,84 @@ ControlResult Session::control(Action action, std::optional<double> time_scale, 
     case Action::kStep:
       if (status_ == SessionStatus::kDiverged) break;
       status_ = SessionStatus::kPaused;
-      sim_->step();
-      if (sim_->status() == RunStatus::kDiverged) {
-        status_ = SessionStatus::kDiverged;
-      } else {
-        record_latest();
-      }
+      step_locked();
       break;
   }
   changed();
   return {};
 }
 
+void Session::comparison_changed_locked() {
+  ++params_version_;
+  changed();
+}
+
+std::vector<ParamError> Session::set_comparison(const Overrides& o) {
+  std::lock_guard lock(m_);
+  if (auto errors = validate_comparison(requested_, o); !errors.empty()) return errors;
+  run_->set_comparison(o, requested_);
+  // Set mid-run, the comparison is the main loop up to here: so is its history.
+  if (run_->comparison_from_k() > 0) {
+    cmp_ring_ = ring_;
+  } else {
+    if (cmp_ring_.capacity() == 0) cmp_ring_ = SampleRing(kRingCapacity);
+    cmp_ring_.clear();
+    const Simulation& cmp = *run_->comparison();
+    cmp_ring_.push(0, stream_row(cmp.sample(), cmp.params()));
+  }
+  comparison_changed_locked();
+  return {};
+}
+
+std::optional<std::vector<ParamError>> Session::edit_comparison(
+    const std::function<std::vector<ParamError>(Overrides&)>& edit) {
+  std::lock_guard lock(m_);
+  if (!run_->has_comparison()) return std::nullopt;
+  Overrides next = *run_->overrides();
+  std::vector<ParamError> errors = edit(next);
+  if (errors.empty()) errors = validate_comparison(requested_, next);
+  if (!errors.empty()) return errors;
+  run_->change_comparison(next, requested_);
+  comparison_changed_locked();
+  return std::vector<ParamError>{};
+}
+
+bool Session::clear_comparison() {
+  std::lock_guard lock(m_);
+  if (!run_->has_comparison()) return false;
+  run_->clear_comparison();
+  cmp_ring_.clear();
+  comparison_changed_locked();
+  return true;
+}
+
+ControlResult Session::swap_comparison() {
+  std::lock_guard lock(m_);
+  if (!run_->has_comparison()) return {409, "This session has no comparison to swap with.", ""};
+  if (run_->comparison()->status() != RunStatus::kRunning) {
+    return {409, "The comparison has diverged: reset the session, then swap.", ""};
+  }
+  if (status_ == SessionStatus::kDiverged) return {409, "The main loop has diverged: reset the session, then swap.", ""};
+  run_->swap(requested_);
+  std::swap(ring_, cmp_ring_);
+  comparison_changed_locked();
+  return {};
+}
+
 void Session::copy_status_locked(SessionStatusView& v) const {
   v.status = status_;
-  if (status_ == SessionStatus::kDiverged) v.reason = sim_->divergence_reason();
+  const Simulation& main = run_->main();
+  if (status_ == SessionStatus::kDiverged) v.reason = main.divergence_reason();
   v.params_version = params_version_;
   v.time_scale = time_scale_;
-  v.t = sim_->sample().t;
-  v.metrics = sim_->metrics();
+  v.t = main.sample().t;
+  v.metrics = main.metrics();
   v.lag_s = lag_s_;
   v.resyncs = resyncs_;
+  if (const Simulation* cmp = run_->comparison()) {
+    v.comparison = ComparisonStatus{*run_->overrides(), cmp->status(), cmp->divergence_reason(),
+                                    run_->comparison_from_k(), cmp->metrics()};
+  }
 }
 
 SessionView Session::view() const {
@@ -176,9 +257,14 @@ SessionView Session::view() const {
   v.id = id_;
   v.label = label_;
   v.created = created_;
-  v.in_force = sim_->params();
+  v.in_force = run_->main().params();
   v.requested = requested_;
-  v.sample = sim_->sample();
+  v.sample = run_->main().sample();
+  if (const Simulation* cmp = run_->comparison()) {
+    v.cmp_in_force = cmp->params();
+    v.cmp_requested = run_->overrides()->apply(requested_);
+    v.cmp_sample = cmp->sample();
+  }
   return v;
 }
 
@@ -198,6 +284,15 @@ StreamBatch Session::stream_batch(long long after_k, std::size_t max_rows) const
     std::reverse(b.ks.begin(), b.ks.end());
     b.rows.reserve(b.ks.size());
     for (long long k : b.ks) b.rows.push_back(ring_.at(k));
+    if (run_->has_comparison()) {
+      b.cmp_rows.resize(b.ks.size());
+      b.cmp_has.resize(b.ks.size());
+      for (std::size_t i = 0; i < b.ks.size(); ++i) {
+        const long long k = b.ks[i];
+        b.cmp_has[i] = !cmp_ring_.empty() && k >= cmp_ring_.first_k() && k <= cmp_ring_.last_k();
+        if (b.cmp_has[i]) b.cmp_rows[i] = cmp_ring_.at(k);
+      }
+    }
   }
   // Nothing new means the client is at the newest sample, or ahead of it after
   // a reset: either way its cursor becomes the newest sample.
@@ -218,11 +313,13 @@ std::uint64_t Session::change_version() const {
 
 Session::FrameState Session::frame_state() const {
   std::lock_guard lock(m_);
-  FrameState f{sim_->sample(), sim_->params(), {}};
+  const Simulation& main = run_->main();
+  FrameState f{main.sample(), main.params(), {}, std::nullopt};
+  if (const Simulation* cmp = run_->comparison()) f.ghost = cmp->sample();
   if (ring_.empty()) return f;
   static constexpr std::size_t kPsi = stream_column("psi");
   static_assert(kPsi < kStreamColumnCount);
-  for (long long k : scene::trail_samples(ring_.first_k(), ring_.last_k(), sim_->params().dt)) {
+  for (long long k : scene::trail_samples(ring_.first_k(), ring_.last_k(), main.params().dt)) {
     f.trail_psi.push_back(ring_.at(k)[kPsi]);
   }
   return f;

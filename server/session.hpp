@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "server/sample_ring.hpp"
+#include "sim/comparison.hpp"
 #include "sim/simulation.hpp"
 
 namespace usv::server {
@@ -32,6 +33,15 @@ inline constexpr std::size_t kRingCapacity = 4096;
 // Behind real time by more than this, a session drops the backlog (resyncs).
 inline constexpr double kResyncLag_s = 0.2;
 
+// Where the comparison lane stands (sim/comparison.hpp).
+struct ComparisonStatus {
+  Overrides overrides;
+  RunStatus status = RunStatus::kRunning;
+  std::string reason;  // why it diverged
+  long long from_k = 0;  // the sample it was set at
+  Metrics metrics;
+};
+
 // What every answer about a session starts from (a stream event, a detail),
 // copied under its lock.
 struct SessionStatusView {
@@ -43,6 +53,7 @@ struct SessionStatusView {
   Metrics metrics;
   double lag_s = 0;
   long long resyncs = 0;
+  std::optional<ComparisonStatus> comparison;
 };
 
 // A consistent copy of a session's state.
@@ -51,12 +62,20 @@ struct SessionView : SessionStatusView {
   std::chrono::system_clock::time_point created;
   Params in_force, requested;  // requested includes on-reset values not yet in force
   Sample sample;
+  // With a comparison: its parameters in force, requested (the requested
+  // main parameters with its overrides) and its newest sample.
+  Params cmp_in_force, cmp_requested;
+  Sample cmp_sample;
 };
 
 // The rows a stream client gets next, with the state they belong to.
 struct StreamBatch : SessionStatusView {
   std::vector<long long> ks;     // sample numbers, oldest first
   std::vector<StreamRow> rows;   // their streamed columns
+  // With a comparison, its row at each k, and whether it has one there (not
+  // before it was set with a history, nor after it diverged).
+  std::vector<StreamRow> cmp_rows;
+  std::vector<char> cmp_has;
   long long skipped = 0;         // samples after the cursor the ring no longer held
   long long last_k = -1;         // the client's new cursor
   bool changed = false;          // false: nothing new since the cursor (heartbeat)
@@ -74,7 +93,8 @@ std::optional<Action> parse_action(const std::string& text);
 
 class Session {
  public:
-  Session(std::string id, std::string token, std::string label, const Params& params, Clock::time_point now);
+  Session(std::string id, std::string token, std::string label, const Params& params, Clock::time_point now,
+          const std::optional<Overrides>& comparison = std::nullopt);
 
   const std::string& id() const { return id_; }
   const std::string& label() const { return label_; }
@@ -90,6 +110,19 @@ class Session {
   // the others on reset. On a problem nothing changes.
   std::vector<ParamError> patch_params(const std::function<std::vector<ParamError>(Params&)>& edit);
   ControlResult control(Action action, std::optional<double> time_scale, Clock::time_point now);
+
+  // The comparison lane (sim/comparison.hpp). set_comparison starts or
+  // replaces it (a copy of the main loop at this sample, or a new run at
+  // sample 0); edit_comparison applies `edit` to a copy of its overrides
+  // (live keys at once, the others on reset), nullopt when there is no
+  // comparison; both refuse overrides the comparison cannot run with and
+  // then change nothing.
+  std::vector<ParamError> set_comparison(const Overrides& o);
+  std::optional<std::vector<ParamError>> edit_comparison(
+      const std::function<std::vector<ParamError>(Overrides&)>& edit);
+  bool clear_comparison();  // false: there was none
+  // The comparison becomes the main loop and the main loop the comparison.
+  ControlResult swap_comparison();
 
   SessionView view() const;
   // The rows after `after_k`, at most `max_rows` (decimated evenly, always
@@ -107,6 +140,7 @@ class Session {
     Sample sample;
     Params params;
     std::vector<double> trail_psi;
+    std::optional<Sample> ghost;  // the comparison's newest sample
   };
   FrameState frame_state() const;
 
@@ -119,6 +153,8 @@ class Session {
   void copy_status_locked(SessionStatusView& v) const;
   void record_latest();
   void changed();  // bumps the change version and wakes the streams
+  void step_locked();  // one sample of both loops; the status follows them
+  void comparison_changed_locked();
 
   const std::string id_, token_, label_;
   const std::chrono::system_clock::time_point created_;
@@ -126,12 +162,13 @@ class Session {
   mutable std::mutex m_;
   mutable std::condition_variable cv_;
   Params requested_;
-  std::unique_ptr<Simulation> sim_;
+  std::unique_ptr<Lockstep> run_;  // the main loop and its comparison
   SessionStatus status_ = SessionStatus::kRunning;
   double time_scale_ = kDefaultTimeScale;
   std::uint64_t params_version_ = 1;
   std::uint64_t change_version_ = 0;  // bumps on any change a stream should notice
   SampleRing ring_;
+  SampleRing cmp_ring_{0};  // sized when a comparison is first set
   Clock::time_point anchor_wall_{};
   long long anchor_k_ = 0;
   long long resyncs_ = 0;

@@ -3,14 +3,14 @@
 namespace usv::server {
 
 std::shared_ptr<Session> SessionManager::create(const Params& params, const std::string& label,
-                                                Clock::time_point now) {
+                                                Clock::time_point now, const std::optional<Overrides>& comparison) {
   std::lock_guard lock(m_);
   if (sessions_.size() >= options_.max_sessions) return nullptr;
   std::string id;
   do {
     id = random_hex(8);
   } while (sessions_.count(id) != 0);
-  auto s = std::make_shared<Session>(id, random_hex(32), label, params, now);
+  auto s = std::make_shared<Session>(id, random_hex(32), label, params, now, comparison);
   sessions_[id] = s;
   return s;
 }

@@ -28,7 +28,8 @@ class SessionManager {
   SessionManager& operator=(const SessionManager&) = delete;
 
   // nullptr when max_sessions are open.
-  std::shared_ptr<Session> create(const Params& params, const std::string& label, Clock::time_point now);
+  std::shared_ptr<Session> create(const Params& params, const std::string& label, Clock::time_point now,
+                                  const std::optional<Overrides>& comparison = std::nullopt);
   std::shared_ptr<Session> find(const std::string& id) const;
   bool remove(const std::string& id);
   std::vector<std::shared_ptr<Session>> list() const;

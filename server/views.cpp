@@ -12,6 +12,29 @@ long long seconds_since_epoch(std::chrono::system_clock::time_point t) {
   return std::chrono::duration_cast<std::chrono::seconds>(t.time_since_epoch()).count();
 }
 
+// The keys of `requested` that differ from `in_force`: on-reset values still pending.
+json pending_json(const Params& in_force, const Params& requested) {
+  json pending = json::object();
+  for (const ParamSpec& spec : param_table()) {
+    if (spec.get(in_force) != spec.get(requested)) {
+      pending[std::string(spec.key)] = io::param_to_json(requested, spec);
+    }
+  }
+  return pending;
+}
+
+// The comparison lane's state, or null when there is none.
+json comparison_json(const SessionStatusView& v) {
+  if (!v.comparison) return nullptr;
+  const ComparisonStatus& c = *v.comparison;
+  json j = {{"overrides", io::overrides_to_json(c.overrides)},
+            {"status", c.status == RunStatus::kDiverged ? "diverged" : "running"},
+            {"from_k", c.from_k},
+            {"metrics", io::metrics_to_json(c.metrics)}};
+  if (c.status == RunStatus::kDiverged) j["reason"] = c.reason;
+  return j;
+}
+
 // How the run is going: its metrics and how far it is behind real time.
 void add_progress(json& j, const SessionStatusView& v) {
   j["metrics"] = io::metrics_to_json(v.metrics);
@@ -33,16 +56,15 @@ json status_json(const std::string& id, const std::string& label, const SessionS
 }
 
 json state_json(const SessionView& v) {
-  json pending = json::object();
-  for (const ParamSpec& spec : param_table()) {
-    if (spec.get(v.in_force) != spec.get(v.requested)) {
-      pending[std::string(spec.key)] = io::param_to_json(v.requested, spec);
-    }
-  }
   json j = status_json(v.id, v.label, v);
   j["params"] = io::params_to_json(v.in_force);
-  j["pending_on_reset"] = pending;
+  j["pending_on_reset"] = pending_json(v.in_force, v.requested);
   j["sensitivity"] = io::sensitivity_to_json(v.in_force);
+  j["comparison"] = comparison_json(v);
+  if (v.comparison) {
+    j["comparison"]["params"] = io::params_to_json(v.cmp_in_force);
+    j["comparison"]["pending_on_reset"] = pending_json(v.cmp_in_force, v.cmp_requested);
+  }
   return j;
 }
 
@@ -59,6 +81,7 @@ json detail_json(const SessionView& v) {
   json j = state_json(v);
   j["sample"] = io::sample_to_json(v.sample, v.in_force);
   add_progress(j, v);
+  if (v.comparison) j["comparison"]["sample"] = io::sample_to_json(v.cmp_sample, v.cmp_in_force);
   j["created"] = seconds_since_epoch(v.created);
   return j;
 }
@@ -71,9 +94,19 @@ json stream_event_json(const std::string& id, const std::string& label, const St
     for (const StreamRow& row : b.rows) col.push_back(row[c]);
     samples[std::string(kStreamColumns[c].name)] = std::move(col);
   }
+  if (!b.cmp_rows.empty()) {
+    for (std::size_t c = 0; c < kStreamColumns.size(); ++c) {
+      json col = json::array();
+      for (std::size_t i = 0; i < b.cmp_rows.size(); ++i) {
+        col.push_back(b.cmp_has[i] ? json(b.cmp_rows[i][c]) : json(nullptr));
+      }
+      samples[std::string(kComparisonPrefix).append(kStreamColumns[c].name)] = std::move(col);
+    }
+  }
   json j = status_json(id, label, b);
   j["samples"] = std::move(samples);
   add_progress(j, b);
+  j["comparison"] = comparison_json(b);
   if (b.skipped > 0) j["skipped"] = b.skipped;
   return j;
 }
@@ -81,6 +114,9 @@ json stream_event_json(const std::string& id, const std::string& label, const St
 json schema_json(const Params& defaults) {
   json schema = io::schema_to_json(defaults);
   schema["columns"] = io::columns_to_json();
+  for (json& c : schema["columns"]) {  // the comparison's name of each streamed column
+    if (c["streamed"]) c["comparison"] = std::string(kComparisonPrefix).append(c["name"].get<std::string>());
+  }
   schema["time_scale"] = {{"min", kMinTimeScale}, {"max", kMaxTimeScale}, {"default", kDefaultTimeScale}};
   json streamed = json::array();
   for (const SampleColumn& c : kStreamColumns) streamed.push_back(c.name);
@@ -89,6 +125,16 @@ json schema_json(const Params& defaults) {
                       {"samples_per_s_default", kDefaultSamplesPerSecond},
                       {"samples_per_s_max", kMaxSamplesPerSecond},
                       {"fields", streamed}};
+  json cmp_fields = json::array();
+  for (const SampleColumn& c : kStreamColumns) cmp_fields.push_back(std::string(kComparisonPrefix).append(c.name));
+  json shared = json::array();
+  for (const ParamSpec& spec : param_table()) {
+    if (shared_with_comparison(spec)) shared.push_back(spec.key);
+  }
+  schema["comparison"] = {{"prefix", kComparisonPrefix},
+                          {"fields", cmp_fields},
+                          {"default_overrides", io::overrides_to_json(Overrides::unquantized())},
+                          {"shared_keys", shared}};
   schema["ship"] = {{"picture", io::picture_to_json()},
                     {"rudder_limit_default", render::kDefaultRudderLimitDeg},
                     {"trail_spacing_s", scene::kTrailSpacing_s},

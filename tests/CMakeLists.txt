@@ -23,7 +23,7 @@ add_test(NAME cli.usv_sim COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.sh $
 add_test(NAME cli.usv_server_flags COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/server_flags_test.sh $<TARGET_FILE:usv-server>)
 set_tests_properties(cli.usv_sim cli.usv_server_flags PROPERTIES LABELS unit)
 
-add_executable(server_tests server/http_server_test.cpp server/pacer_test.cpp)
+add_executable(server_tests server/http_server_test.cpp server/pacer_test.cpp server/comparison_test.cpp)
 target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB GTest::gtest_main usv_options)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
 

@@ -574,3 +574,146 @@ TEST(ShutdownTest, StopWithStreamsOpenIsPrompt) {
 
 }  // namespace
 }  // namespace usv::server::testing
+
+namespace usv::server::testing {
+namespace {
+
+// The comparison lane over HTTP: set, change, remove, swap; the token rule;
+// bad overrides; what the stream, its followers and the schema carry.
+TEST(HttpComparisonTest, SetChangeSwapAndRemoveWithTheToken) {
+  TestServer s;
+  const Created a = create_session(s), b = create_session(s);
+  auto c = s.client();
+  const std::string cmp = "/api/sessions/" + a.id + "/comparison";
+  auto r = c.Put(cmp, "", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 401);
+  r = c.Put(cmp, bearer(b.token), "", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 403);
+  EXPECT_TRUE(get_json(s, "/api/sessions/" + a.id)["comparison"].is_null());
+
+  r = c.Put(cmp, bearer(a.token), "", "application/json");  // empty body: the default
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  json state = json::parse(r->body);
+  EXPECT_EQ(state["comparison"]["overrides"], json::parse(R"({"chi": 0})"));
+  EXPECT_EQ(state["comparison"]["params"]["chi_tau"], 0);
+  EXPECT_EQ(state["params"]["chi_tau"], 0.002);
+
+  r = c.Patch(cmp, bearer(a.token), R"({"chi": null, "epsilon": 0.02, "scenario": "paper-2", "psi0": 9})",
+              "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  state = json::parse(r->body);
+  EXPECT_EQ(state["comparison"]["overrides"], json::parse(R"({"scenario": "paper-2", "epsilon": 0.02, "psi0": 9})"));
+  EXPECT_EQ(state["comparison"]["params"]["epsilon"], 0.02);
+  EXPECT_EQ(state["comparison"]["params"]["scenario"], "paper-2");
+  EXPECT_EQ(state["comparison"]["pending_on_reset"], json::parse(R"({"psi0": 9})"));  // psi0 waits for a reset
+
+  const json detail = get_json(s, "/api/sessions/" + a.id);
+  EXPECT_EQ(detail["comparison"]["overrides"], state["comparison"]["overrides"]);
+  EXPECT_TRUE(detail["comparison"]["sample"].contains("psi"));
+  EXPECT_TRUE(detail["comparison"]["metrics"].contains("executions_q_tau"));
+
+  r = c.Post(cmp + "/swap", bearer(a.token), "", "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body;
+  state = json::parse(r->body);
+  EXPECT_EQ(state["params"]["epsilon"], 0.02);
+  EXPECT_EQ(state["params"]["scenario"], "paper-2");
+  EXPECT_EQ(state["comparison"]["overrides"]["epsilon"], 0.01);
+
+  r = c.Delete(cmp, bearer(a.token));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 204);
+  EXPECT_TRUE(get_json(s, "/api/sessions/" + a.id)["comparison"].is_null());
+  r = c.Delete(cmp, bearer(a.token));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 404);
+  r = c.Patch(cmp, bearer(a.token), R"({"chi": 0})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 409);
+  r = c.Post(cmp + "/swap", bearer(a.token), "", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 409);
+}
+
+TEST(HttpComparisonTest, BadOverridesAreRefusedAndChangeNothing) {
+  TestServer s;
+  const Created a = create_session(s, R"({"compare": {"epsilon": 0.02}})");
+  ASSERT_FALSE(a.id.empty());
+  auto c = s.client();
+  const std::string cmp = "/api/sessions/" + a.id + "/comparison";
+  const std::pair<const char*, const char*> bad[] = {
+      {R"({"dt": 0.002})", "dt"},          {R"({"duration": 5})", "duration"}, {R"({"nope": 1})", "nope"},
+      {R"({"chi": "0"})", "chi"},          {R"({"chi": 2})", "chi"},           {R"({"epsilon": 0.0001})", "epsilon"},
+      {R"({"scenario": 1})", "scenario"}, {R"({"c1": null})", "c1"},         {R"([1])", ""},
+      {R"({"chi": 0, "chi": 1})", ""}};
+  for (const auto& [body, key] : bad) {
+    for (const bool put : {true, false}) {
+      if (!put && std::string(key) == "c1") continue;  // null removes an override in a PATCH
+      auto r = put ? c.Put(cmp, bearer(a.token), body, "application/json")
+                   : c.Patch(cmp, bearer(a.token), body, "application/json");
+      ASSERT_TRUE(r);
+      EXPECT_EQ(r->status, 400) << body << " " << r->body;
+      const json e = json::parse(r->body, nullptr, false);
+      EXPECT_FALSE(e["error"].get<std::string>().empty()) << body;
+      if (*key) {
+        EXPECT_EQ(e["key"], key) << body;
+      }
+    }
+  }
+  const json d = get_json(s, "/api/sessions/" + a.id);
+  EXPECT_EQ(d["comparison"]["overrides"], json::parse(R"({"epsilon": 0.02})"));
+  EXPECT_EQ(d["params_version"], 1);
+  // At creation too: nothing is created.
+  auto r = c.Post("/api/sessions", R"({"compare": {"dt": 0.01}})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400);
+  r = c.Post("/api/sessions", R"({"compare": 3})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400);
+  EXPECT_EQ(s.server().sessions().size(), 1u);
+  // A main change the main loop can run with and the comparison cannot.
+  const Created b = create_session(s, R"({"compare": {"epsilon": 0.003}})");
+  r = c.Patch("/api/sessions/" + b.id + "/params", bearer(b.token), R"({"dt": 0.005})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400) << r->body;
+  EXPECT_EQ(json::parse(r->body)["key"], "epsilon");
+  EXPECT_EQ(get_json(s, "/api/sessions/" + b.id)["params_version"], 1);
+}
+
+TEST(HttpComparisonTest, StreamsAndFollowersCarryTheComparisonsColumnsAndMetrics) {
+  TestServer s;
+  const json schema = get_json(s, "/api/schema");
+  EXPECT_EQ(schema["comparison"]["prefix"], "cmp_");
+  EXPECT_EQ(schema["comparison"]["fields"].size(), kStreamColumnCount);
+  EXPECT_EQ(schema["comparison"]["default_overrides"], json::parse(R"({"chi": 0})"));
+  EXPECT_EQ(schema["comparison"]["shared_keys"], json::parse(R"(["dt", "duration"])"));
+  for (const json& col : schema["columns"]) {
+    if (col["streamed"]) {
+      EXPECT_EQ(col["comparison"], "cmp_" + col["name"].get<std::string>());
+    }
+  }
+  const Created a = create_session(s, R"({"compare": {"chi": 0}})");
+  SseReader owner(s, "/api/sessions/" + a.id + "/stream"), follower(s, "/api/sessions/" + a.id + "/stream?rate=10");
+  for (SseReader* reader : {&owner, &follower}) {
+    SseReader::Event ev;
+    ASSERT_TRUE(reader->wait_for([](const json& e) { return e["samples"]["k"].size() > 1; }, 3000ms, &ev));
+    const json& smp = ev.data["samples"];
+    EXPECT_EQ(smp.size(), 2 * kStreamColumnCount + 1);
+    for (const json& f : schema["comparison"]["fields"]) {
+      ASSERT_TRUE(smp.contains(f.get<std::string>())) << f;
+      EXPECT_EQ(smp[f.get<std::string>()].size(), smp["k"].size());
+    }
+    // Unquantized, the comparison's Q(psi) is its psi; the main loop's is rounded.
+    EXPECT_EQ(smp["cmp_q_psi"].back(), smp["cmp_psi"].back());
+    EXPECT_NE(smp["q_psi"].back(), smp["psi"].back());
+    EXPECT_EQ(ev.data["comparison"]["status"], "running");
+    EXPECT_TRUE(ev.data["comparison"]["metrics"].contains("bits_per_s_delta_q_tau"));
+  }
+}
+
+}  // namespace
+}  // namespace usv::server::testing
