@@ -88,7 +88,9 @@ int main(int argc, char** argv) {
   usv::server::RenderService renderer(1);
   if (std::string why; renderer.ok(why)) {
     options.frame = [&renderer](const usv::server::FrameRequest& f, std::string& error) {
-      return renderer.frame_png(usv::scene::make_scene(f.sample, f.params, f.trail_psi), f.width_px, f.height_px, error);
+      usv::render::Scene scene = usv::scene::make_scene(f.sample, f.params, f.trail_psi);
+      if (f.ghost) usv::scene::add_ghost(scene, *f.ghost);
+      return renderer.frame_png(scene, f.width_px, f.height_px, error);
     };
   } else {
     std::cerr << "usv-server: frames are off: " << why << "\n";

@@ -23,7 +23,9 @@ using usv::ParamError;
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 8> kFlags = {{
+constexpr std::array<cli::Flag, 9> kFlags = {{
+    {"ghost", "K=V[,K=V...]", "run a comparison beside the ship (as usv-sim --compare, e.g. chi=0)\n"
+                               "and draw it as a translucent ghost hull with its rudder"},
     {"at", "T1,T2,...", "sim times to render (the sample k = round(T/dt) of each)"},
     {"scene", "FILE", "render one given state instead of a run, to DIR/scene.png: a JSON\n"
                       "object with psi, psi_d, rudder, rudder_command, rudder_limit, r (deg,\n"
@@ -76,6 +78,7 @@ int main(int argc, char** argv) {
   }
   std::vector<double> times;
   std::string scene_path;
+  std::optional<usv::Overrides> ghost;
   long long width = 640, height = 480, tolerance = 2, max_diff = 0;
   std::string out_dir = "snapshot-out", golden_dir;
   bool update = false;
@@ -95,6 +98,9 @@ int main(int argc, char** argv) {
         }
         pos = comma + 1;
       }
+    } else if (name == "ghost") {
+      ghost.emplace();
+      cli::parse_overrides(name, value, *ghost, args.errors);
     } else if (name == "scene") {
       scene_path = value;
     } else if (name == "size") {
@@ -116,6 +122,10 @@ int main(int argc, char** argv) {
     }
   }
   if (!scene_path.empty() && !times.empty()) args.errors.push_back({"scene", "--scene and --at do not go together"});
+  if (ghost && !scene_path.empty()) args.errors.push_back({"ghost", "--ghost runs a comparison: give the ghost in the --scene file instead"});
+  if (ghost && args.errors.empty()) {
+    for (auto& e : usv::validate_comparison(args.params, *ghost)) args.errors.push_back(e);
+  }
   if (times.empty() && scene_path.empty() && args.errors.empty()) {
     args.errors.push_back({"at", "--at is required, like --at 0,5,50 (or --scene FILE)"});
   }
@@ -151,16 +161,22 @@ int main(int argc, char** argv) {
     std::map<long long, std::vector<double>> wanted;  // k -> times asking for it
     for (double t : times) wanted[std::llround(t / p.dt)].push_back(t);
     usv::scene::HeadingTrail trail(p.dt);
-    usv::Simulation sim(p);
+    usv::Lockstep run(p, ghost);
+    const usv::Simulation& sim = run.main();
     const long long last_k = wanted.rbegin()->first;
     for (;;) {
       const usv::Sample& s = sim.sample();
       trail.add(s);
       if (auto it = wanted.find(s.k); it != wanted.end()) {
-        for (double t : it->second) frames.push_back({frame_name(t), t, usv::scene::make_scene(s, p, trail.points())});
+        for (double t : it->second) {
+          usv::render::Scene scene = usv::scene::make_scene(s, p, trail.points());
+          // A comparison that diverged is drawn at its last finite sample.
+          if (run.has_comparison()) usv::scene::add_ghost(scene, run.comparison()->sample());
+          frames.push_back({frame_name(t), t, scene});
+        }
       }
       if (s.k >= last_k) break;
-      sim.step();
+      run.step();
       if (sim.status() == usv::RunStatus::kDiverged) {
         std::cerr << "usv-snapshot: the run diverged before t = " << times.back() << ": "
                   << sim.divergence_reason() << "\n";
@@ -185,6 +201,7 @@ int main(int argc, char** argv) {
                        {"gl_renderer", renderer->gl_renderer()},
                        {"gl_version", renderer->gl_version()},
                        {"frames", io::json::array()}};
+  if (ghost) manifest["ghost"] = io::overrides_to_json(*ghost);
   for (const Frame& f : frames) {
     usv::render::Image img;
     if (!renderer->render(f.scene, static_cast<int>(width), static_cast<int>(height), img, error)) {
@@ -193,8 +210,10 @@ int main(int argc, char** argv) {
     }
     const std::vector<std::uint8_t> png = usv::render::encode_png(img);
     const std::string& name = f.name;
-    manifest["frames"].push_back({{"t", f.t}, {"file", name}, {"psi", f.scene.psi_deg},
-                                  {"psi_d", f.scene.psi_d_deg}, {"rudder", f.scene.rudder_deg}});
+    io::json entry = {{"t", f.t}, {"file", name}, {"psi", f.scene.psi_deg},
+                      {"psi_d", f.scene.psi_d_deg}, {"rudder", f.scene.rudder_deg}};
+    if (f.scene.ghost) entry["ghost"] = {{"psi", f.scene.ghost_psi_deg}, {"rudder", f.scene.ghost_rudder_deg}};
+    manifest["frames"].push_back(entry);
     if (!comparing) {
       if (!write_file(target / name, png)) {
         std::cerr << "usv-snapshot: cannot write " << (target / name) << "\n";

@@ -381,7 +381,7 @@ json picture_to_json() {
               {"frame", pic.frames[static_cast<std::size_t>(e.frame)].name},
               {"color", pic.colors[static_cast<std::size_t>(e.color)].name}};
     if (e.color_saturated >= 0) j["color_saturated"] = pic.colors[static_cast<std::size_t>(e.color_saturated)].name;
-    if (e.only_saturated) j["show"] = "saturated";
+    if (e.show != render::Show::kAlways) j["show"] = render::show_name(e.show);
     if (e.mirror) j["mirror"] = true;
     if (!e.points.empty()) j["points"] = e.points;
     switch (e.kind) {
@@ -456,8 +456,20 @@ std::vector<ParamError> scene_from_json(const json& obj, render::Scene& out) {
         }
       }
     }
+    if (key == "ghost") {  // the comparison ship: {"psi": ..., "rudder": ...}
+      known = true;
+      const bool ok = value.is_object() && value.size() == 2 && value.contains("psi") && value.contains("rudder") &&
+                      finite_number(value["psi"]) && finite_number(value["rudder"]);
+      if (ok) {
+        sc.ghost = true;
+        sc.ghost_psi_deg = value["psi"].get<double>();
+        sc.ghost_rudder_deg = value["rudder"].get<double>();
+      } else {
+        errors.push_back({key, "ghost must be an object with exactly the finite numbers psi and rudder."});
+      }
+    }
     if (!known) {
-      errors.push_back({key, "'" + key + "' is not a scene key (psi, psi_d, rudder, rudder_command, rudder_limit, r, trail)."});
+      errors.push_back({key, "'" + key + "' is not a scene key (psi, psi_d, rudder, rudder_command, rudder_limit, r, trail, ghost)."});
     }
   }
   if (errors.empty()) out = std::move(sc);

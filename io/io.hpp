@@ -92,7 +92,8 @@ void append_sweep_row(std::string& out, double value, const RunResult& r, const 
 json picture_to_json();
 
 // A Scene from a JSON object with the keys psi, psi_d, rudder, rudder_command,
-// rudder_limit, r (numbers, degrees) and trail (an array of headings); every
+// rudder_limit, r (numbers, degrees), trail (an array of headings) and ghost
+// (the comparison ship: {"psi": deg, "rudder": deg}); every
 // key is optional (the Scene's default). Unknown keys, non-numbers and
 // non-finite values are errors; on any error `out` is unchanged.
 std::vector<ParamError> scene_from_json(const json& obj, render::Scene& out);

@@ -31,7 +31,7 @@ class Painter {
   }
 
   void draw(const Element& e, const std::vector<double>& trail) {
-    if (e.only_saturated && !bound_.saturated) return;
+    if (!bound_.shown(e.show)) return;
     frame_ = e.frame;
     mirror_ = e.mirror ? bound_.command_side : 1.0;
     const Rgba k = pic_.colors[static_cast<std::size_t>(

@@ -13,8 +13,9 @@ constexpr double kRingR = 0.33;   // compass ring radius
 constexpr double kGaugeR = 0.13;  // rudder gauge radius
 
 enum Color { kRing, kTick, kNorth, kHull, kHullEdge, kDeck, kDesired, kError, kRudder, kSaturated, kTrail, kRate,
-             kHeadingLine };
-enum FrameIndex { kDial, kShip, kRudderFrame, kMarker, kGauge, kNeedle, kScale };
+             kHeadingLine, kGhost, kGhostRudder };
+enum FrameIndex { kDial, kShip, kRudderFrame, kMarker, kGauge, kNeedle, kScale, kGhostShip, kGhostRudderFrame,
+                  kGhostNeedleFrame };
 
 
 Picture build() {
@@ -26,9 +27,10 @@ Picture build() {
               {"desired", {0.24f, 0.86f, 0.52f, 1.f}},   {"error", {1.00f, 0.62f, 0.20f, 0.55f}},
               {"rudder", {1.00f, 0.55f, 0.10f, 1.f}},    {"saturated", {0.95f, 0.15f, 0.15f, 1.f}},
               {"trail", {0.35f, 0.85f, 0.95f, 1.f}},     {"rate", {0.98f, 0.86f, 0.25f, 0.8f}},
-              {"heading_line", {0.90f, 0.93f, 0.96f, 0.45f}}};
+              {"heading_line", {0.90f, 0.93f, 0.96f, 0.45f}}, {"ghost", {0.72f, 0.82f, 1.00f, 0.42f}},
+              {"ghost_rudder", {0.72f, 0.82f, 1.00f, 0.70f}}};
   // Frames, in FrameIndex order.
-  p.frames.resize(7);
+  p.frames.resize(10);
   p.frames[kDial] = {"dial", -1, 0.5, 0.44, 0, 0, {0, 0}, {}};
   p.frames[kShip] = {"ship", kDial, 0, 0, 0, 0, {0, 0}, {Binding::kPsi, 1, 0}};
   // The blade points aft: a rudder to starboard (positive) swings its trailing
@@ -38,6 +40,10 @@ Picture build() {
   p.frames[kGauge] = {"gauge", -1, 0.5, 1.0, 0, -0.06, {0, 0}, {}};
   p.frames[kNeedle] = {"needle", kGauge, 0, 0, 0, 0, {0, 0}, {Binding::kNeedle, 1, 0}};
   p.frames[kScale] = {"error_scale", -1, 0.5, 0, 0, 0.022, {0, 0}, {}};
+  // The comparison ship's frames: the same as the ship's, bound to its values.
+  p.frames[kGhostShip] = {"ghost_ship", kDial, 0, 0, 0, 0, {0, 0}, {Binding::kGhostPsi, 1, 0}};
+  p.frames[kGhostRudderFrame] = {"ghost_rudder", kGhostShip, 0, 0, 0, 0, {0, -0.205}, {Binding::kGhostRudder, -1, 0}};
+  p.frames[kGhostNeedleFrame] = {"ghost_needle", kGauge, 0, 0, 0, 0, {0, 0}, {Binding::kGhostNeedle, 1, 0}};
 
   auto add = [&](Element e) { p.elements.push_back(std::move(e)); };
   auto line = [&](int frame, std::array<double, 2> a, std::array<double, 2> b, double w, int color) {
@@ -105,6 +111,20 @@ Picture build() {
     const double base = R + 0.055, spread = std::atan2(0.03, base) / kDeg;
     add(polygon(kMarker, {polar(0, R - 0.005), polar(-spread, base), polar(spread, base)}, kDesired));
   }
+  // The hull's outline, shared by the ship and its ghost.
+  const std::vector<std::array<double, 2>> hull = {{0, 0.23},      {0.045, 0.10},   {0.045, -0.17}, {0.035, -0.21},
+                                                   {-0.035, -0.21}, {-0.045, -0.17}, {-0.045, 0.10}};
+  std::vector<std::array<double, 2>> outline;
+  for (auto [x, y] : hull) outline.push_back({x * 1.12, y * 1.04});
+  // The comparison ship, under the ship: one translucent hull and its rudder.
+  {
+    Element ghost_blade = line(kGhostRudderFrame, {0, 0}, {0, -0.07}, 0.016, kGhostRudder);
+    ghost_blade.show = Show::kGhost;
+    add(ghost_blade);
+    Element ghost_hull = polygon(kGhostShip, outline, kGhost);
+    ghost_hull.show = Show::kGhost;
+    add(ghost_hull);
+  }
   // Heading line from the bow to the ring.
   add(line(kShip, {0, 0.24}, {0, R - 0.065}, 0.004, kHeadingLine));
   // Rudder blade aft of the pivot.
@@ -114,10 +134,6 @@ Picture build() {
     add(blade);
   }
   // Hull: an outline, the hull, a deckhouse, a bow marker.
-  const std::vector<std::array<double, 2>> hull = {{0, 0.23},      {0.045, 0.10},   {0.045, -0.17}, {0.035, -0.21},
-                                                   {-0.035, -0.21}, {-0.045, -0.17}, {-0.045, 0.10}};
-  std::vector<std::array<double, 2>> outline;
-  for (auto [x, y] : hull) outline.push_back({x * 1.12, y * 1.04});
   add(polygon(kShip, outline, kHullEdge));
   add(polygon(kShip, hull, kHull));
   add(polygon(kShip, {{-0.025, -0.02}, {0.025, -0.02}, {0.025, -0.11}, {-0.025, -0.11}}, kDeck));
@@ -135,6 +151,9 @@ Picture build() {
     add(ticks);
   }
   {
+    Element ghost_needle = line(kGhostNeedleFrame, {0, 0}, {0, 0.95 * rg}, 0.01, kGhostRudder);
+    ghost_needle.show = Show::kGhost;
+    add(ghost_needle);
     Element needle = line(kNeedle, {0, 0}, {0, 0.95 * rg}, 0.01, kRudder);
     needle.color_saturated = kSaturated;
     add(needle);
@@ -143,10 +162,12 @@ Picture build() {
   // Saturated: red caps at the end the command ran past.
   {
     Element cap = arc(kGauge, rg - 0.03, rg + 0.03, fixed(78), fixed(90), kSaturated);
-    cap.only_saturated = cap.mirror = true;
+    cap.show = Show::kSaturated;
+    cap.mirror = true;
     add(cap);
     Element dot = disk(kGauge, {rg + 0.07, 0.02}, 0.02, kSaturated);
-    dot.only_saturated = dot.mirror = true;
+    dot.show = Show::kSaturated;
+    dot.mirror = true;
     add(dot);
   }
   return p;
@@ -170,6 +191,9 @@ double Bound::value(const Angle& a) const {
     case Binding::kRudder: v = rudder; break;
     case Binding::kNeedle: v = needle; break;
     case Binding::kErrorBar: v = error_bar; break;
+    case Binding::kGhostPsi: v = ghost_psi; break;
+    case Binding::kGhostRudder: v = ghost_rudder; break;
+    case Binding::kGhostNeedle: v = ghost_needle; break;
   }
   return a.scale * v + a.offset;
 }
@@ -186,6 +210,10 @@ Bound bind(const Scene& sc) {
   b.needle = std::clamp(sc.rudder_deg / limit, -1.0, 1.0) * 90.0;
   const double mag = err == 0 ? 0.0 : std::clamp((std::log10(std::fabs(err)) + 3.0) / 4.0, 0.0, 1.0);
   b.error_bar = (err < 0 ? -1 : 1) * mag;
+  b.ghost = sc.ghost;
+  b.ghost_psi = sc.ghost_psi_deg;
+  b.ghost_rudder = std::clamp(sc.ghost_rudder_deg, -limit, limit);
+  b.ghost_needle = std::clamp(sc.ghost_rudder_deg / limit, -1.0, 1.0) * 90.0;
   b.limit = limit;
   b.saturated = saturated(sc);
   b.command_side = sc.rudder_command_deg > 0 ? 1.0 : -1.0;
@@ -202,6 +230,18 @@ std::string_view binding_name(Binding b) {
     case Binding::kRudder: return "rudder";
     case Binding::kNeedle: return "needle";
     case Binding::kErrorBar: return "error_bar";
+    case Binding::kGhostPsi: return "ghost_psi";
+    case Binding::kGhostRudder: return "ghost_rudder";
+    case Binding::kGhostNeedle: return "ghost_needle";
+  }
+  return "";
+}
+
+std::string_view show_name(Show s) {
+  switch (s) {
+    case Show::kAlways: return "always";
+    case Show::kSaturated: return "saturated";
+    case Show::kGhost: return "ghost";
   }
   return "";
 }

@@ -31,7 +31,7 @@
 // - bar: the rectangle from (0, -width/2) to (v r0, width/2), v the binding
 //   `value`; none when v is 0.
 // An element with show = saturated is drawn only while the command exceeds the
-// rudder limit; one with `mirror` has its x coordinates and angles multiplied
+// rudder limit, one with show = ghost only when the scene has a ghost; one with `mirror` has its x coordinates and angles multiplied
 // by command_side. `color_saturated`, when set, replaces `color` while saturated.
 //
 // Bindings, the scene values shapes are tied to (angles as Angle below):
@@ -43,6 +43,8 @@
 //   error_bar     = sign(e) clamp((log10 |e| + 3) / 4, 0, 1), e = remainder(psi - psi_d, 360)
 //                   (0 when e is 0): a quarter of the scale per decade from 0.001 deg
 //   saturated     = |command| > limit;  command_side = +1 if command > 0, else -1
+//   ghost_psi, ghost_rudder, ghost_needle: psi, rudder and needle of the
+//                   comparison ship (the ghost), with the same limit
 #pragma once
 
 #include <array>
@@ -73,7 +75,12 @@ struct NamedColor {
   Rgba rgba;
 };
 
-enum class Binding { kNone, kPsi, kPsiD, kPsiErrorEnd, kTurnEnd, kRudder, kNeedle, kErrorBar };
+enum class Binding {
+  kNone, kPsi, kPsiD, kPsiErrorEnd, kTurnEnd, kRudder, kNeedle, kErrorBar, kGhostPsi, kGhostRudder, kGhostNeedle
+};
+
+// When an element is drawn.
+enum class Show { kAlways, kSaturated, kGhost };
 
 // An angle or scalar: scale * binding + offset (binding kNone: offset alone).
 struct Angle {
@@ -97,7 +104,7 @@ struct Element {
   int frame;  // index into Picture::frames
   int color;  // index into Picture::colors
   int color_saturated = -1;
-  bool only_saturated = false;
+  Show show = Show::kAlways;
   bool mirror = false;
   std::vector<std::array<double, 2>> points{};
   double width = 0, radius = 0, r0 = 0, r1 = 0;
@@ -119,8 +126,10 @@ const Picture& ship_picture();
 // The bindings' values for a scene (see the header comment).
 struct Bound {
   double psi, psi_d, psi_error_end, turn_end, rudder, needle, error_bar;
+  double ghost_psi, ghost_rudder, ghost_needle;
   double limit;
-  bool saturated;
+  bool saturated, ghost;
+  bool shown(Show s) const { return s == Show::kAlways || (s == Show::kSaturated ? saturated : ghost); }
   double command_side;
   double value(const Angle& a) const;
 };
@@ -129,5 +138,6 @@ Bound bind(const Scene& scene);
 // Binding names as the JSON and the dashboard spell them.
 std::string_view binding_name(Binding b);
 std::string_view shape_name(ShapeKind k);
+std::string_view show_name(Show s);
 
 }  // namespace usv::render

@@ -19,6 +19,10 @@ struct Scene {
   double rudder_limit_deg = kDefaultRudderLimitDeg;  // gauge range and physical limit; <= 0: the default
   double r_deg_s = 0;           // yaw rate (drawn as a turn-rate arc)
   std::vector<double> trail_psi_deg;  // past headings, oldest first
+  // The comparison ship, drawn as a translucent ghost on the same dial.
+  bool ghost = false;
+  double ghost_psi_deg = 0;
+  double ghost_rudder_deg = 0;  // its rudder applied
 };
 
 // The rudder's range: the limit in force, or the default range when none is set.

@@ -47,4 +47,10 @@ render::Scene make_scene(const Sample& s, const Params& p, std::vector<double> t
   return sc;
 }
 
+void add_ghost(render::Scene& scene, const Sample& comparison) {
+  scene.ghost = true;
+  scene.ghost_psi_deg = comparison.psi;
+  scene.ghost_rudder_deg = comparison.u;
+}
+
 }  // namespace usv::scene

@@ -41,4 +41,7 @@ class HeadingTrail {
 // yaw rate and the trail.
 render::Scene make_scene(const Sample& s, const Params& p, std::vector<double> trail);
 
+// Adds the comparison ship's heading and rudder applied as the scene's ghost.
+void add_ghost(render::Scene& scene, const Sample& comparison);
+
 }  // namespace usv::scene

@@ -49,6 +49,19 @@ add_test(NAME snapshot.paper1_golden
          COMMAND usv-snapshot --scenario paper-1 --at 0,5,50 --size 256x256
                  --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/paper1 --tolerance 2
                  --out ${CMAKE_BINARY_DIR}/snapshot-failures)
+# The same run with a comparison (unquantized, c1 = 0.3) drawn as a ghost;
+# without the ghost the same frames must not match (the ghost is really drawn).
+add_test(NAME snapshot.paper1_ghost_golden
+         COMMAND usv-snapshot --scenario paper-1 --at 0,2,8 --size 256x256 --ghost chi=0,c1=0.3
+                 --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/paper1_ghost --tolerance 2
+                 --out ${CMAKE_BINARY_DIR}/snapshot-failures-ghost)
+add_test(NAME snapshot.ghost_golden_needs_the_ghost
+         COMMAND usv-snapshot --scenario paper-1 --at 0,2,8 --size 256x256
+                 --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/paper1_ghost --tolerance 2
+                 --out ${CMAKE_BINARY_DIR}/snapshot-no-ghost)
+set_tests_properties(snapshot.ghost_golden_needs_the_ghost PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(snapshot.paper1_ghost_golden snapshot.ghost_golden_needs_the_ghost PROPERTIES
+                     LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
 # A missing golden is a failure, not a pass.
 add_test(NAME snapshot.missing_golden_fails
          COMMAND usv-snapshot --at 0 --size 64x64 --compare ${CMAKE_BINARY_DIR}/no-such-golden

@@ -92,5 +92,44 @@ TEST(PictureTest, TheShipFrameTurnsWithTheHeading) {
   EXPECT_NEAR(y1, 0.44 * 400, 1e-3);
 }
 
+TEST(PictureTest, TheGhostAppearsOnlyWithOneAndTurnsWithItsOwnHeading) {
+  const auto& colors = ship_picture().colors;
+  const auto find = [&](std::string_view name) {
+    for (const auto& c : colors) {
+      if (c.name == name) return c.rgba;
+    }
+    ADD_FAILURE() << name;
+    return Rgba{};
+  };
+  const Rgba ghost = find("ghost"), ghost_rudder = find("ghost_rudder");
+  EXPECT_LT(ghost.a, 1.f);  // translucent
+  auto is = [](const Vertex& v, const Rgba& c) { return v.r == c.r && v.g == c.g && v.b == c.b && v.a == c.a; };
+  Scene plain = scene(0, 0, 5, 5);
+  for (const Vertex& v : scene_triangles(plain, 400, 400)) {
+    ASSERT_FALSE(is(v, ghost) || is(v, ghost_rudder));
+  }
+  Scene with = plain;
+  with.ghost = true;
+  with.ghost_psi_deg = 90;
+  with.ghost_rudder_deg = 50;  // beyond the default range: drawn at it, like the ship's
+  double max_x = 0;
+  int ghost_vertices = 0, rudder_vertices = 0;
+  for (const Vertex& v : scene_triangles(with, 400, 400)) {
+    if (is(v, ghost)) {
+      ++ghost_vertices;
+      max_x = std::max(max_x, static_cast<double>(v.x));
+    }
+    rudder_vertices += is(v, ghost_rudder) ? 1 : 0;
+  }
+  EXPECT_GT(ghost_vertices, 0);
+  EXPECT_EQ(rudder_vertices, 12);  // its blade and its gauge needle: two rectangles
+  // The ghost hull's bow (0, 0.23 * 1.04) at heading 90: to the right of the dial's centre.
+  EXPECT_NEAR(max_x, 200 + 0.23 * 1.04 * 400, 1e-3);
+  const Bound b = bind(with);
+  EXPECT_EQ(b.ghost_rudder, kDefaultRudderLimitDeg);
+  EXPECT_EQ(b.ghost_needle, 90);
+  EXPECT_FALSE(b.saturated);  // the ghost's command says nothing about the ship's
+}
+
 }  // namespace
 }  // namespace usv::render
