@@ -1,7 +1,7 @@
 // USV Heading Lab dashboard: one session per page (or a followed one,
 // read-only), a Server-Sent Events stream, controls built from /api/schema.
 import { drawShip } from './ship.js';
-import { Plots, SampleBuffer } from './plots.js';
+import { CMP, Plots, SampleBuffer } from './plots.js';
 
 const $ = (id) => document.getElementById(id);
 const MAIN_KEYS = ['chi', 'c1', 'c2', 'varsigma', 'epsilon'];
@@ -32,6 +32,8 @@ const state = {
   status: 'connecting',
   metrics: null,
   latest: null,      // newest sample (columns of one row)
+  comparison: null,  // the comparison lane's state from the stream, or null
+  cmpMetrics: null,
   buffer: null,      // made from the schema's streamed columns
   ship: null,        // the picture and its settings, from the schema
   fixedScene: null,  // a scene shown instead of the live one (test hook)
@@ -151,6 +153,9 @@ function showParams(force = null) {
     el.textContent = linked ? `follows chi (${p.chi})` : `own step, unlinked from chi (${p.chi})`;
     el.classList.toggle('unlinked', !linked);
   }
+  // The comparison's epsilon to offer: twice the one in force, until edited.
+  const eps = $('cmp-epsilon-value');
+  if (eps && document.activeElement !== eps && !eps.dataset.edited) eps.value = Number((2 * p.epsilon).toPrecision(3));
   renderEquations();
   updateUrl();
 }
@@ -175,6 +180,7 @@ async function patch(change, key) {
     state.paramsVersion = r.json.params_version;
     showPending(r.json.pending_on_reset);
     showParams();
+    showComparison(r.json.comparison);
     return true;
   }
   const errors = (r.json && r.json.errors) || [{ key, error: (r.json && r.json.error) || `HTTP ${r.status}` }];
@@ -196,6 +202,7 @@ function nonDefaultParams() {
 function updateUrl() {
   if (state.follow) return;
   const q = new URLSearchParams(nonDefaultParams());
+  if (state.comparison) q.set('compare', JSON.stringify(state.comparison.overrides));
   const url = `${location.pathname}${q.toString() ? `?${q}` : ''}`;
   history.replaceState(null, '', url);
   $('follow-link').textContent = `${location.origin}${location.pathname}?session=${state.id}`;
@@ -205,6 +212,10 @@ function paramsFromUrl() {
   const q = new URLSearchParams(location.search);
   const out = {};
   for (const [k, v] of q) {
+    if (k === 'compare') {
+      try { out.compare = JSON.parse(v); } catch { /* the server says what is wrong */ out.compare = v; }
+      continue;
+    }
     const row = state.schema[k];
     if (!row) continue;
     out[k] = row.type === 'choice' ? v : Number(v);
@@ -254,6 +265,7 @@ function onEvent(msg) {
     }
   }
   state.metrics = ev.metrics;
+  showComparison(ev.comparison);
   state.status = ev.status;
   $('status').textContent = ev.status === 'diverged' ? `diverged: ${ev.reason}` : ev.status;
   if (ev.status === 'diverged') banner(`The run diverged: ${ev.reason} Reset to start again.`);
@@ -262,6 +274,102 @@ function onEvent(msg) {
   if (ev.params_version !== state.paramsVersion) refreshSession();
   updateCounters(ev);
   state.stats.busyMs += performance.now() - t0;
+}
+
+// ---- the comparison lane ----
+// The rows of the main | comparison | difference table: [label, metric, whole number?].
+const CMP_ROWS = [
+  ['executions of τ', 'executions_tau', true],
+  ['executions of Q(τ)', 'executions_q_tau', true],
+  ...['q_psi', 'q_r', 'q_tau'].flatMap((c) => {
+    const name = { q_psi: 'Q(ψ)', q_r: 'Q(r)', q_tau: 'Q(τ)' }[c];
+    return [[`messages of ${name}`, `messages_${c}`, true],
+      [`bit/s of ${name}, fixed`, `bits_per_s_fixed_${c}`, false],
+      [`bit/s of ${name}, Δ-code`, `bits_per_s_delta_${c}`, false]];
+  }),
+  ['RMS heading error [°]', 'rms_heading_error', false, true],
+  ['max |heading error| [°]', 'max_abs_heading_error', false, true],
+  ['largest |τ| [°]', 'max_abs_tau', false, true],
+];  // the last three (settled) count from the settling time on: '–' before it
+// How the table writes a number (the browser test reads it back the same way).
+const formatMetric = (v, whole) => (whole ? String(v) : Number(v.toPrecision(4)).toString());
+const formatDiff = (v, whole) => (v > 0 ? '+' : '') + formatMetric(v, whole);
+
+function overridesText(o) {
+  return Object.entries(o).map(([k, v]) => `${k} = ${v}`).join(', ') || 'nothing (an identical twin)';
+}
+
+function showComparison(cmp) {
+  state.comparison = cmp || null;
+  state.cmpMetrics = cmp ? cmp.metrics : null;
+  const before = state.plots.charts;
+  state.plots.setComparison(!!cmp, !!cmp && 'scenario' in cmp.overrides);
+  if (state.plots.charts !== before) state.dirty = true;
+  $('cmp-table').hidden = !cmp;
+  $('cmp-swap').disabled = state.follow || !cmp || cmp.status !== 'running';
+  $('cmp-remove').disabled = state.follow || !cmp;
+  if (!cmp) {
+    $('cmp-status').textContent = 'No comparison: choose one above.';
+    return;
+  }
+  const since = cmp.from_k > 0 ? ` It was set at t = ${(cmp.from_k * state.params.dt).toFixed(3)} s and shares the run before that.` : '';
+  $('cmp-status').textContent = cmp.status === 'diverged'
+    ? `The comparison (${overridesText(cmp.overrides)}) diverged and stopped: ${cmp.reason} The main ship goes on.`
+    : `Comparing with the same ship where ${overridesText(cmp.overrides)}.${since}`;
+  const m = state.metrics, c = cmp.metrics;
+  if (!m || !c) return;
+  const rows = $('cmp-rows');
+  if (rows.children.length !== CMP_ROWS.length) {
+    rows.innerHTML = CMP_ROWS.map(([label, key]) => `<tr data-metric="${key}"><th scope="row">${label}</th><td></td><td></td><td></td></tr>`).join('');
+  }
+  CMP_ROWS.forEach(([, key, whole, settled], i) => {
+    const cells = rows.children[i].children;
+    const none = settled && (!m.error_samples || !c.error_samples);
+    cells[1].textContent = none && !m.error_samples ? '–' : formatMetric(m[key], whole);
+    cells[2].textContent = none && !c.error_samples ? '–' : formatMetric(c[key], whole);
+    cells[3].textContent = none ? '–' : formatDiff(c[key] - m[key], whole);
+  });
+}
+
+async function setComparison(method, body) {
+  $('cmp-error').textContent = '';
+  const r = await api(method, `/api/sessions/${state.id}/comparison`, body);
+  if (!r.ok) {
+    $('cmp-error').textContent = (r.json && r.json.error) || `HTTP ${r.status}`;
+    return r;
+  }
+  if (method === 'DELETE') showComparison(null);
+  else showComparison(r.json.comparison);
+  updateUrl();
+  return r;
+}
+
+function wireComparison() {
+  $('cmp-unquantized').addEventListener('click', () => setComparison('PUT', { chi: 0 }));
+  $('cmp-input-only').addEventListener('click', () => setComparison('PUT', { chi_psi: 0, chi_r: 0 }));
+  $('cmp-half').addEventListener('click', () => {
+    const p = state.params;
+    setComparison('PUT', { chi_psi: p.chi_psi / 2, chi_r: p.chi_r / 2, chi_tau: p.chi_tau / 2 });
+  });
+  $('cmp-epsilon').addEventListener('click', () => {
+    const v = $('cmp-epsilon-value').value.trim();
+    setComparison('PUT', { epsilon: v === '' ? v : Number(v) });
+  });
+  $('cmp-epsilon-value').addEventListener('input', () => { $('cmp-epsilon-value').dataset.edited = '1'; });
+  $('cmp-remove').addEventListener('click', () => setComparison('DELETE'));
+  $('cmp-swap').addEventListener('click', async () => {
+    $('cmp-error').textContent = '';
+    const r = await api('POST', `/api/sessions/${state.id}/comparison/swap`, {});
+    if (!r.ok) { $('cmp-error').textContent = (r.json && r.json.error) || `HTTP ${r.status}`; return; }
+    state.buffer.swapUpTo(r.json.t);  // the samples held so far; later ones arrive swapped
+    state.params = r.json.params;
+    state.sensitivity = r.json.sensitivity;
+    state.paramsVersion = r.json.params_version;
+    showComparison(r.json.comparison);
+    showParams();
+    state.dirty = true;
+  });
+  $('cmp-show').addEventListener('change', () => { state.plots.setShowComparison($('cmp-show').checked); state.dirty = true; });
 }
 
 function updateCounters(ev) {
@@ -352,6 +460,7 @@ async function refreshSession() {
   state.paramsVersion = r.json.params_version;
   showPending(r.json.pending_on_reset);
   showParams();
+  showComparison(r.json.comparison);
 }
 
 let reconnectTimer = null;
@@ -404,6 +513,8 @@ async function createSession(params) {
   }
   state.id = r.json.id;
   state.token = r.json.token;
+  state.metrics = r.json.metrics;
+  showComparison(r.json.comparison);
   state.params = r.json.params;
   state.sensitivity = r.json.sensitivity;
   state.paramsVersion = r.json.params_version;
@@ -420,7 +531,13 @@ function liveScene(view) {
   for (let i = view.t.length - 1, next = l.t; i >= 0 && trail.length < count; i--) {
     if (view.t[i] <= next + 1e-9) { trail.unshift(view.psi[i]); next -= spacing; }
   }
-  return { psi: l.psi, psi_d: l.psi_d, rudder: l.u, rudder_command: l.q_tau, rudder_limit: state.params.rudder_limit, r: l.r, trail };
+  const scene = { psi: l.psi, psi_d: l.psi_d, rudder: l.u, rudder_command: l.q_tau, rudder_limit: state.params.rudder_limit, r: l.r, trail };
+  // The comparison ship, as long as it has a value (it stops where it diverged).
+  if (state.comparison && state.buffer.length) {
+    const j = state.buffer.end - 1, psi = state.buffer.cols.cmp_psi[j], u = state.buffer.cols.cmp_u[j];
+    if (Number.isFinite(psi) && Number.isFinite(u)) scene.ghost = { psi, rudder: u };
+  }
+  return scene;
 }
 
 function showShip(scene) {
@@ -431,6 +548,7 @@ function showShip(scene) {
     canvas.height = Math.round(css * dpr);
   }
   const b = drawShip(canvas, state.ship, scene);
+  state.lastScene = scene;  // what the canvas shows (for the tests)
   $('ro-psi').textContent = scene.psi.toFixed(2);
   $('ro-psi-d').textContent = scene.psi_d.toFixed(2);
   $('ro-rudder').textContent = scene.rudder.toFixed(2);
@@ -513,7 +631,7 @@ function wireButtons() {
     $('btn-freeze').textContent = state.frozen ? 'Unfreeze plots' : 'Freeze plots';
     state.dirty = true;
   });
-  $('btn-export-csv').addEventListener('click', () => download(`usv-samples-${state.id}.csv`, 'text/csv', state.buffer.toCsv()));
+  $('btn-export-csv').addEventListener('click', () => download(`usv-samples-${state.id}.csv`, 'text/csv', state.buffer.toCsv(!!state.comparison)));
   $('btn-export-json').addEventListener('click', () =>
     download(`usv-params-${state.id}.json`, 'application/json', JSON.stringify(state.params, null, 2) + '\n'));
   $('btn-copy-link').addEventListener('click', () => navigator.clipboard && navigator.clipboard.writeText(location.href));
@@ -525,7 +643,7 @@ function enterFollowMode(id) {
   const b = $('follow-banner');
   b.hidden = false;
   b.textContent = `Following session ${id} read-only: you see its run live but cannot change it.`;
-  document.querySelectorAll('#panel-controls input, #panel-controls select, #btn-pause, #btn-step, #btn-reset')
+  document.querySelectorAll('#panel-controls input, #panel-controls select, #btn-pause, #btn-step, #btn-reset, #compare-buttons button, #compare-buttons input, #cmp-swap, #cmp-remove')
     .forEach((el) => { el.disabled = true; });
 }
 
@@ -534,7 +652,7 @@ async function main() {
   state.order = schema.params;
   state.ship = schema.ship;
   state.streamCaps = schema.stream;
-  state.buffer = new SampleBuffer(schema.stream.fields);
+  state.buffer = new SampleBuffer([...schema.stream.fields, ...schema.comparison.fields]);
   const ts = $('time-scale');
   for (const v of TIME_SCALES.filter((x) => x >= schema.time_scale.min && x <= schema.time_scale.max)) {
     ts.append(new Option(`${v}×`, String(v), false, v === schema.time_scale.default));
@@ -542,6 +660,7 @@ async function main() {
   state.schema = Object.fromEntries(schema.params.map((r) => [r.key, r]));
   buildControls();
   wireButtons();
+  wireComparison();
   state.plots = new Plots(window.uPlot, schema.columns);
   state.plots.onShown = () => { state.dirty = true; };
   $('lemmas-box').addEventListener('toggle', () => { state.plots.resize(); state.dirty = true; });

@@ -1,11 +1,16 @@
-// Sample buffer (typed-array columns, zero-copy windows) and the five uPlot
+// Sample buffer (typed-array columns, zero-copy windows) and the uPlot
 // charts. The columns and their legends come from GET /api/schema; `err`
-// (psi - psi_d) is the one column derived here.
+// (psi - psi_d, and cmp_err for the comparison) is the one column derived
+// here. A sample the comparison has no value for holds NaN.
+export const CMP = 'cmp_';
+const DERIVED = ['err', 'lemma2_bound', 'cmp_err'];
+const SHARED = ['t', 'psi_d', 'r_d'];
 export class SampleBuffer {
-  // `fields`: the stream's columns (schema.stream.fields).
+  // `fields`: the stream's columns (schema.stream.fields), and the
+  // comparison's (schema.comparison.fields).
   constructor(fields, capacity = 40000) {
     this.capacity = capacity;
-    this.columns = [...fields, 'err', 'lemma2_bound'];
+    this.columns = [...fields, ...DERIVED];
     this.cols = Object.fromEntries(this.columns.map((c) => [c, new Float64Array(capacity * 2)]));
     this.start = 0;
     this.end = 0;
@@ -22,15 +27,30 @@ export class SampleBuffer {
     for (let i = 0; i < n; i++) {
       const j = this.end++;
       for (const c of this.columns) {
-        if (c === 'err' || c === 'lemma2_bound') continue;
-        this.cols[c][j] = samples[c] ? samples[c][i] : NaN;
+        if (DERIVED.includes(c)) continue;
+        const v = samples[c] ? samples[c][i] : null;
+        this.cols[c][j] = v === null ? NaN : v;  // null: the comparison has no value here
       }
       this.cols.err[j] = samples.psi[i] - samples.psi_d[i];
+      this.cols.cmp_err[j] = this.cols.cmp_psi ? this.cols.cmp_psi[j] - samples.psi_d[i] : NaN;
       this.cols.lemma2_bound[j] = this.lemma2Bound;
     }
     const tMin = this.lastT() - keepSeconds;
     while (this.start < this.end && this.cols.t[this.start] < tMin) this.start++;
     if (this.length > this.capacity) this.start = this.end - this.capacity;
+  }
+  // Exchanges the main and the comparison columns of the samples up to time
+  // t (a swap of the two loops: later samples arrive swapped already).
+  swapUpTo(t) {
+    let stop = this.start;
+    while (stop < this.end && this.cols.t[stop] <= t) stop++;
+    for (const c of this.columns) {
+      const main = c.slice(CMP.length);
+      // Time and the desired heading are the same for both loops.
+      if (!c.startsWith(CMP) || !this.cols[main] || SHARED.includes(main)) continue;
+      const a = this.cols[main], b = this.cols[c];
+      for (let j = this.start; j < stop; j++) { const x = a[j]; a[j] = b[j]; b[j] = x; }
+    }
   }
   compact() {
     for (const c of this.columns) this.cols[c].copyWithin(0, this.start, this.end);
@@ -48,9 +68,11 @@ export class SampleBuffer {
     }
     return Object.fromEntries(this.columns.map((c) => [c, this.cols[c].subarray(lo, this.end)]));
   }
-  toCsv() {
-    const rows = [this.columns.join(',')];
-    for (let j = this.start; j < this.end; j++) rows.push(this.columns.map((c) => this.cols[c][j]).join(','));
+  // With `comparison` false, the comparison's columns are left out.
+  toCsv(comparison = true) {
+    const cols = comparison ? this.columns : this.columns.filter((c) => !c.startsWith(CMP));
+    const rows = [cols.join(',')];
+    for (let j = this.start; j < this.end; j++) rows.push(cols.map((c) => this.cols[c][j]).join(','));
     return rows.join('\n') + '\n';
   }
 }
@@ -72,8 +94,9 @@ export function envelope(view, cols, buckets) {
       const y = view[c];
       let lo = Infinity, hi = -Infinity;
       for (let j = i; j < stop; j++) { const v = y[j]; if (v < lo) lo = v; if (v > hi) hi = v; }
-      out[c][2 * b] = lo;
-      out[c][2 * b + 1] = hi;
+      // A bucket without values (NaN only) stays a gap.
+      out[c][2 * b] = lo === Infinity ? NaN : lo;
+      out[c][2 * b + 1] = hi === -Infinity ? NaN : hi;
     }
     i = stop;
   }
@@ -94,14 +117,49 @@ const PLOTS = [
   { id: 'plot-lemma3', settled: true, series: [['tau_gap', '#ff9a2e'], ['tau_gap_bound', '#3ddc84'], ['xbar2_gap', '#e7edf5'], ['xbar2_gap_bound', '#9fb0c6']] },
 ];
 const DERIVED_LABELS = { err: 'ψ − ψd', lemma2_bound: 'bound (33)' };
+// The comparison's series: the same colour, dashed.
+const CMP_DASH = [5, 4];
+// uPlot draws null as a gap; the buffer holds NaN where there is no value.
+const gaps = (a) => Array.from(a, (v) => (Number.isNaN(v) ? null : v));
 
 export class Plots {
   // `columns`: the schema's column table (name, unit, label, description).
   constructor(uPlot, columns) {
+    this.uPlot = uPlot;
     const byName = Object.fromEntries(columns.map((c) => [c.name, c]));
-    const label = (name) => DERIVED_LABELS[name] || byName[name].label;
-    this.charts = PLOTS.map((p) => {
+    this.label = (name) => DERIVED_LABELS[name] || byName[name].label;
+    this.comparison = false;   // the charts hold the comparison's series
+    this.cmpDesired = false;   // ... and its own desired heading (a scenario of its own)
+    this.showComparison = true;  // and draw them
+    this.build();
+    window.addEventListener('resize', () => this.resize());
+    // A chart off the screen is not redrawn; it catches up when it scrolls in.
+    this.onShown = null;
+    if (window.IntersectionObserver) {
+      this.observer = new IntersectionObserver((entries) => {
+        for (const e of entries) {
+          const c = this.charts.find((x) => x.el === e.target);
+          if (!c) continue;
+          c.visible = e.isIntersecting;
+          if (c.visible && c.stale && this.onShown) this.onShown();
+        }
+      });
+      for (const c of this.charts) this.observer.observe(c.el);
+    }
+  }
+  // Every chart, with the comparison's series (dashed, own legend entries)
+  // after the main ones when this.comparison is set.
+  build() {
+    const label = this.label, uPlot = this.uPlot;
+    const old = this.charts || [];
+    this.charts = PLOTS.map((p, index) => {
       const el = document.getElementById(p.id);
+      const main = p.series.map(([name, stroke, show]) => ({ name, stroke, show: show !== false, label: label(name) }));
+      // The desired heading is the main loop's unless the comparison has its own scenario.
+      const own = (name) => name !== 'lemma2_bound' && (this.cmpDesired || !SHARED.includes(name));
+      const cmp = !this.comparison ? [] : p.series.filter(([name]) => own(name)).map(([name, stroke, show]) => ({
+        name: CMP + name, stroke, show: show !== false && this.showComparison, label: `${label(name)} cmp`, dash: CMP_DASH, cmp: true }));
+      const all = [...main, ...cmp];
       const opts = {
         width: Math.max(300, el.clientWidth),
         height: 200,
@@ -111,27 +169,34 @@ export class Plots {
           { stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, size: 60 },
         ],
         series: [{ label: 't', value: (u, v) => (v == null ? '–' : v.toFixed(3)) },
-          ...p.series.map(([name, stroke, show]) => ({ label: label(name), stroke, width: 1, show: show !== false, points: { show: false },
-            value: (u, v) => (v == null ? '–' : v.toPrecision(5)) }))],
+          ...all.map((s) => ({ label: s.label, stroke: s.stroke, width: 1, show: s.show, points: { show: false },
+            ...(s.dash ? { dash: s.dash } : {}), value: (u, v) => (v == null ? '–' : v.toPrecision(5)) }))],
         legend: { live: true },
         cursor: { drag: { x: false, y: false } },
       };
-      const chart = new uPlot(opts, [[], ...p.series.map(() => [])], el);
-      return { chart, cols: p.series.map((s) => s[0]), el, visible: true, stale: false, settled: !!p.settled };
+      if (old[index]) old[index].chart.destroy();
+      const chart = new uPlot(opts, [[], ...all.map(() => [])], el);
+      const prev = old[index];
+      return { chart, cols: all.map((s) => s.name), cmpIndex: all.flatMap((s, i) => (s.cmp ? [i + 1] : [])),
+        el, visible: prev ? prev.visible : true, stale: true, settled: !!p.settled };
     });
-    window.addEventListener('resize', () => this.resize());
-    // A chart off the screen is not redrawn; it catches up when it scrolls in.
-    this.onShown = null;
-    if (window.IntersectionObserver) {
-      const observer = new IntersectionObserver((entries) => {
-        for (const e of entries) {
-          const c = this.charts.find((x) => x.el === e.target);
-          c.visible = e.isIntersecting;
-          if (c.visible && c.stale && this.onShown) this.onShown();
-        }
-      });
-      for (const c of this.charts) observer.observe(c.el);
-    }
+  }
+  // Adds or removes the comparison's series (the charts are rebuilt);
+  // `desired`: the comparison follows a desired heading of its own.
+  setComparison(on, desired = false) {
+    if (on === this.comparison && desired === this.cmpDesired) return;
+    this.comparison = on;
+    this.cmpDesired = desired;
+    this.build();
+  }
+  // Shows or hides every comparison series at once (the one control).
+  setShowComparison(show) {
+    this.showComparison = show;
+    for (const c of this.charts) for (const i of c.cmpIndex) c.chart.setSeries(i, { show });
+  }
+  // The series each chart holds, by column name, and whether each is shown.
+  seriesNames() {
+    return this.charts.map((c) => ({ id: c.el.id, cols: c.cols, shown: c.cols.map((_, i) => c.chart.series[i + 1].show) }));
   }
   resize() {
     for (const { chart, el } of this.charts) chart.setSize({ width: Math.max(300, el.clientWidth), height: 200 });
@@ -152,7 +217,8 @@ export class Plots {
         settled = Object.fromEntries(Object.keys(view).map((k) => [k, view[k].subarray(i)]));
       }
       const d = envelope(c.settled ? settled : view, c.cols, Math.max(100, Math.floor((c.el.clientWidth || 600) / 2)));
-      c.chart.setData([d.t, ...c.cols.map((col) => d[col])]);
+      // With a comparison, any column may have samples without a value (NaN).
+      c.chart.setData([d.t, ...c.cols.map((col) => (this.comparison ? gaps(d[col]) : d[col]))]);
       c.stale = false;
     }
   }

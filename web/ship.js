@@ -17,7 +17,7 @@ function remainder(x, y) {
 }
 
 // The bindings of render/picture.hpp for a scene
-// {psi, psi_d, rudder, rudder_command, rudder_limit, r, trail}.
+// {psi, psi_d, rudder, rudder_command, rudder_limit, r, trail, ghost?: {psi, rudder}}.
 export function bind(s, defaultLimit) {
   const limit = s.rudder_limit > 0 ? s.rudder_limit : defaultLimit;
   const err = remainder(s.psi - s.psi_d, 360);
@@ -33,6 +33,10 @@ export function bind(s, defaultLimit) {
     limit,
     saturated: s.rudder_command > limit || s.rudder_command < -limit,
     command_side: s.rudder_command > 0 ? 1 : -1,
+    ghost: !!s.ghost,
+    ghost_psi: s.ghost ? s.ghost.psi : 0,
+    ghost_rudder: s.ghost ? clamp(s.ghost.rudder, -limit, limit) : 0,
+    ghost_needle: s.ghost ? clamp(s.ghost.rudder / limit, -1, 1) * 90 : 0,
   };
 }
 
@@ -62,7 +66,7 @@ export function drawShip(canvas, ship, scene) {
   }
 
   for (const e of pic.elements) {
-    if (e.show === 'saturated' && !b.saturated) continue;
+    if ((e.show === 'saturated' && !b.saturated) || (e.show === 'ghost' && !b.ghost)) continue;
     const f = placed[e.frame];
     const m = e.mirror ? b.command_side : 1;
     const px = ([x, y]) => {

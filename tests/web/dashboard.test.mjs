@@ -297,10 +297,10 @@ describe('dashboard', () => {
     // Pixels beyond the tolerance between the canvas drawing of `drawn` and
     // usv-snapshot's rendering of `scene`.
     let size;
-    const differing = async (drawn) => {
+    const differing = async (drawn, reference = scene) => {
       writeFileSync(path.join(dir, 'scene.png'), await canvasPng(drawn));
       size = await page.evaluate(() => [document.getElementById('ship').width, document.getElementById('ship').height]);
-      writeFileSync(path.join(dir, 'scene.json'), JSON.stringify(scene));
+      writeFileSync(path.join(dir, 'scene.json'), JSON.stringify(reference));
       let out;
       try {
         out = execFileSync(snapshotBin, ['--scene', path.join(dir, 'scene.json'), '--size', `${size[0]}x${size[1]}`,
@@ -316,13 +316,25 @@ describe('dashboard', () => {
     try {
       const heading = await differing({ ...scene, psi: scene.psi + 2 });
       const rudder = await differing({ ...scene, rudder: scene.rudder + 2, rudder_command: scene.rudder_command + 2 });
+      // The comparison ship, a translucent ghost: the same in both drawings,
+      // and told apart when it is missing or 2 degrees off.
+      const withGhost = { ...scene, ghost: { psi: 70, rudder: -20 } };
+      const ghostSame = await differing(withGhost, withGhost);
+      const ghostMissing = await differing(scene, withGhost);
+      const ghostHeading = await differing({ ...withGhost, ghost: { psi: 72, rudder: -20 } }, withGhost);
+      const ghostRudder = await differing({ ...withGhost, ghost: { psi: 70, rudder: -22 } }, withGhost);
       const same = await differing(scene);  // last: its files stay for a look
-      const result = { size, tolerance: SHIP_TOLERANCE, max_fraction: SHIP_MAX_FRACTION, same, heading_plus_2: heading, rudder_plus_2: rudder };
+      const result = { size, tolerance: SHIP_TOLERANCE, max_fraction: SHIP_MAX_FRACTION, same, heading_plus_2: heading, rudder_plus_2: rudder,
+        ghost_same: ghostSame, ghost_missing: ghostMissing, ghost_heading_plus_2: ghostHeading, ghost_rudder_plus_2: ghostRudder };
       console.log('ship comparison:', JSON.stringify(result));
       writeFileSync(path.join(artifacts, 'ship-compare.json'), JSON.stringify(result, null, 2) + '\n');
       assert.ok(same <= SHIP_MAX_FRACTION, `the same scene differs in ${same} of the pixels`);
       assert.ok(heading > SHIP_MAX_FRACTION, `2 degrees of heading differ in only ${heading}`);
       assert.ok(rudder > SHIP_MAX_FRACTION, `2 degrees of rudder differ in only ${rudder}`);
+      assert.ok(ghostSame <= SHIP_MAX_FRACTION, `the same ghost differs in ${ghostSame} of the pixels`);
+      assert.ok(ghostMissing > SHIP_MAX_FRACTION, `a missing ghost differs in only ${ghostMissing}`);
+      assert.ok(ghostHeading > SHIP_MAX_FRACTION, `2 degrees of ghost heading differ in only ${ghostHeading}`);
+      assert.ok(ghostRudder > SHIP_MAX_FRACTION, `2 degrees of ghost rudder differ in only ${ghostRudder}`);
       // Back to the live ship.
       await page.evaluate(() => window.__usv.showScene(null));
       assert.deepEqual(errors, []);
@@ -331,6 +343,98 @@ describe('dashboard', () => {
       else rmSync(dir, { recursive: true, force: true });
       await page.close();
     }
+  });
+
+  it('the comparison: its series join every plot, its ghost the ship, and the table equals the stream', async () => {
+    const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 2600 });
+    await page.waitForFunction(() => window.__usv.buffer.length > 100);
+    const series = () => page.evaluate(() => window.__usv.plots.seriesNames());
+    for (const c of await series()) assert.ok(!c.cols.some((n) => n.startsWith('cmp_')), `${c.id} has no comparison yet`);
+    assert.ok(await page.isHidden('#cmp-table'));
+    const legendsBefore = await page.locator('.u-legend .u-series').count();
+
+    await page.click('#cmp-unquantized');
+    await page.waitForFunction(() => {
+      const s = window.__usv;
+      return s.comparison && s.lastScene && s.lastScene.ghost && s.buffer.length;
+    }, null, { timeout: 5000 });
+    for (const c of await series()) {
+      const cmp = c.cols.filter((n) => n.startsWith('cmp_'));
+      assert.ok(cmp.length > 0, `${c.id} draws the comparison`);
+      for (const n of cmp) assert.ok(c.cols.includes(n.slice(4)), `${n} beside its main series`);
+    }
+    assert.ok((await page.locator('.u-legend .u-series').count()) > legendsBefore, 'with legend entries of their own');
+    // The ghost is the comparison at the sample the ship is drawn at; unquantized, its Q(psi) is its psi.
+    const ghost = await page.evaluate(() => {
+      const b = window.__usv.buffer, scene = window.__usv.lastScene;
+      let j = b.end - 1;
+      while (j > b.start && b.cols.psi[j] !== scene.psi) j--;
+      return { scene: scene.ghost, psi: b.cols.cmp_psi[j], q: b.cols.cmp_q_psi[j], u: b.cols.cmp_u[j] };
+    });
+    assert.equal(ghost.scene.psi, ghost.psi);
+    assert.equal(ghost.scene.rudder, ghost.u);
+    assert.equal(ghost.q, ghost.psi);
+    assert.deepEqual((await getSession(await page.evaluate(() => window.__usv.id))).comparison.overrides, { chi: 0 });
+
+    // The table, read in the same task as the stream event that wrote it.
+    const read = await page.evaluate(() => new Promise((resolve) => {
+      window.__usv.es.addEventListener('message', (e) => {
+        const ev = JSON.parse(e.data);
+        const rows = [...document.querySelectorAll('#cmp-rows tr')].map((tr) => ({
+          key: tr.dataset.metric, cells: [...tr.querySelectorAll('td')].map((td) => td.textContent) }));
+        resolve({ main: ev.metrics, cmp: ev.comparison.metrics, rows });
+      }, { once: true });
+    }));
+    assert.ok(read.rows.length >= 14);
+    for (const { key, cells } of read.rows) {
+      const settled = ['rms_heading_error', 'max_abs_heading_error', 'max_abs_tau'].includes(key);
+      if (settled && !read.main.error_samples) { assert.equal(cells[0], '–', key); continue; }
+      const [m, c, d] = cells.map(Number);
+      const close = (x, y) => Math.abs(x - y) <= 5e-4 * Math.max(Math.abs(y), 1e-12);  // 4 significant digits
+      assert.ok(close(m, read.main[key]), `${key}: main ${cells[0]} vs the stream's ${read.main[key]}`);
+      assert.ok(close(c, read.cmp[key]), `${key}: comparison ${cells[1]} vs the stream's ${read.cmp[key]}`);
+      assert.ok(close(d, read.cmp[key] - read.main[key]), `${key}: difference ${cells[2]}`);
+      if (Number.isInteger(read.main[key])) assert.equal(m, read.main[key], key);
+    }
+    const q = read.rows.find((r) => r.key === 'executions_q_tau').cells.map(Number);
+    assert.ok(q[1] < q[0], 'unquantized, the comparison executes the rudder less often');
+
+    // One control hides and shows every comparison series.
+    await page.uncheck('#cmp-show');
+    for (const c of await series()) c.cols.forEach((n, i) => { if (n.startsWith('cmp_')) assert.equal(c.shown[i], false, n); });
+    await page.check('#cmp-show');
+    for (const c of await series()) c.cols.forEach((n, i) => { if (n.startsWith('cmp_') && n !== 'cmp_tau_bar') assert.equal(c.shown[i], true, n); });
+
+    // Swap: the unquantized ship becomes the main one.
+    await page.click('#cmp-swap');
+    await page.waitForFunction(() => window.__usv.params.chi_psi === 0 && window.__usv.comparison.overrides.chi_psi === 0.002);
+    assert.equal(await page.inputValue('#param-chi'), '0');
+    // Remove it: the series and the table go.
+    await page.click('#cmp-remove');
+    await page.waitForFunction(() => !window.__usv.comparison);
+    for (const c of await series()) assert.ok(!c.cols.some((n) => n.startsWith('cmp_')));
+    assert.ok(await page.isHidden('#cmp-table'));
+    await page.screenshot({ path: path.join(artifacts, 'dashboard-comparison.png'), fullPage: true });
+    assert.deepEqual(errors, []);
+    await page.close();
+  });
+
+  it('a follower sees the comparison read-only', async () => {
+    const { page: owner } = await openPage(`${base}/`);
+    await owner.click('#cmp-half');
+    await owner.waitForFunction(() => window.__usv.comparison);
+    const id = await owner.evaluate(() => window.__usv.id);
+    const { page, errors } = await openPage(`${base}/?session=${id}`);
+    await page.waitForFunction(() => window.__usv.comparison && window.__usv.lastScene && window.__usv.lastScene.ghost, null, { timeout: 5000 });
+    assert.deepEqual(await page.evaluate(() => window.__usv.comparison.overrides), { chi_psi: 0.001, chi_r: 0.001, chi_tau: 0.001 });
+    for (const sel of ['#cmp-unquantized', '#cmp-half', '#cmp-swap', '#cmp-remove', '#cmp-epsilon-value']) {
+      assert.ok(await page.isDisabled(sel), `${sel} is disabled`);
+    }
+    assert.ok(await page.isVisible('#cmp-table'));
+    assert.ok((await page.evaluate(() => window.__usv.plots.seriesNames()))[0].cols.includes('cmp_psi'));
+    assert.deepEqual(errors, []);
+    await page.close();
+    await owner.close();
   });
 
   it('reconnects by itself after a server restart and says so meanwhile', async () => {
