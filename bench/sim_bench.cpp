@@ -1,5 +1,6 @@
 // ns per simulated sample: the library (metrics on) against a minimal
-// hand-written scalar loop of the same equations, built into this binary.
+// hand-written scalar loop of the same equations, built into this binary;
+// and a session's two loops in lockstep (a comparison lane) against one.
 //
 //   build/bin/usv-bench --benchmark_filter=Sample --benchmark_repetitions=5
 #include <benchmark/benchmark.h>
@@ -7,6 +8,7 @@
 #include <cmath>
 #include <memory>
 
+#include "sim/comparison.hpp"
 #include "sim/simulation.hpp"
 
 namespace {
@@ -97,8 +99,27 @@ void BM_SampleLibrary(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// The main loop and the default comparison (chi = 0) in lockstep, as a
+// session with a comparison steps them: ns per sample of the pair.
+void BM_SampleLockstep(benchmark::State& state) {
+  const usv::Params p;
+  const usv::Overrides o = usv::Overrides::unquantized();
+  for (auto _ : state) {
+    auto run = std::make_unique<usv::Lockstep>(p, o);
+    for (long long k = 0; k < kSamples; ++k) run->step();
+    benchmark::DoNotOptimize(run->main().sample().psi);
+    benchmark::DoNotOptimize(run->comparison()->sample().psi);
+    benchmark::DoNotOptimize(run->comparison()->metrics().executions_q_tau);
+  }
+  state.SetItemsProcessed(state.iterations() * kSamples);
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kSamples),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 BENCHMARK(BM_SampleHandLoop)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SampleLibrary)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SampleLockstep)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

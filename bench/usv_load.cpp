@@ -8,6 +8,9 @@
 //   4. stop:   SIGTERM with all C streams open, and the time to a clean exit.
 // Every loop is bounded in count and time; all traffic stays on 127.0.0.1.
 //
+// With --compare, every session of the load phase holds a comparison lane
+// (the default, chi = 0): two loops stepped and streamed a session.
+//
 //   build/bin/usv-load --server build/bin/usv-server --clients 200 --seconds 20 --churn 1000
 #include <signal.h>
 #include <spawn.h>
@@ -98,6 +101,7 @@ struct Options {
   int frame_clients = 10;
   int frame_requests = 30;  // per frame client
   bool check = false;  // test mode: exit 1 unless the run behaved (no timing asserts)
+  bool compare = false;  // the load phase's sessions each hold a comparison
 };
 
 struct Server {
@@ -138,8 +142,8 @@ struct Session {
   std::string id, token;
 };
 
-Session create(httplib::Client& c) {
-  auto r = c.Post("/api/sessions", "{}", "application/json");
+Session create(httplib::Client& c, bool compare = false) {
+  auto r = c.Post("/api/sessions", compare ? R"({"compare": {"chi": 0}})" : "{}", "application/json");
   if (!r || r->status != 201) return {};
   const json j = json::parse(r->body);
   return {j["id"], j["token"]};
@@ -158,6 +162,7 @@ struct Client {
   std::atomic<long long> probe_start_ns{0};
   std::vector<double> probe_ms;
   std::atomic<bool> connected{false};
+  std::atomic<bool> saw_comparison{false};  // an event carried the comparison's columns
   std::thread thread;
   std::unique_ptr<httplib::Client> http;
 };
@@ -176,6 +181,7 @@ void run_client(Client& cl, int port, const std::atomic<bool>& stop, std::mutex&
       if (data_pos == std::string::npos) continue;
       const auto now = Clock::now();
       cl.connected = true;
+      if (!cl.saw_comparison && frame.find("\"cmp_psi\":[") != std::string::npos) cl.saw_comparison = true;
       double t = 0, version = 0;
       find_number(frame, "t", t);
       find_number(frame, "params_version", version);
@@ -311,7 +317,7 @@ int run(const Options& o) {
   std::vector<std::unique_ptr<Client>> clients;
   for (int i = 0; i < o.clients; ++i) {
     auto cl = std::make_unique<Client>();
-    cl->session = create(control);
+    cl->session = create(control, o.compare);
     if (cl->session.id.empty()) {
       std::cerr << "usv-load: session " << i << " was refused\n";
       ok = false;
@@ -399,6 +405,12 @@ int run(const Options& o) {
   std::printf("  server CPU %.0f%% of one core (%.2f%% per session); RSS %ld KB (%.0f KB per session); threads %ld\n",
               cpu * 100, cpu * 100 / std::max(1, o.clients), end.rss_kb,
               static_cast<double>(end.rss_kb) / std::max(1, o.clients), end.threads);
+  if (o.compare) {
+    long comparing = 0;
+    for (auto& cl : clients) comparing += cl->saw_comparison ? 1 : 0;
+    std::printf("  streams that carried a comparison: %ld of %d\n", comparing, o.clients);
+    if (comparing != o.clients) ok = false;
+  }
   if (gaps.empty() || health_ms.empty() || (o.probes > 0 && probe_lat.empty())) ok = false;
   if (!rtf.empty() && percentile(rtf, 0) < 0.9) ok = false;  // a session fell out of real time
 
@@ -449,11 +461,12 @@ int main(int argc, char** argv) {
       else if (a == "--frame-clients") o.frame_clients = static_cast<int>(value(0, 100));
       else if (a == "--frame-requests") o.frame_requests = static_cast<int>(value(1, 10000));
       else if (a == "--check") o.check = true;
+      else if (a == "--compare") o.compare = true;
       else throw std::invalid_argument("unknown flag " + a);
     } catch (const std::exception& e) {
       std::cerr << "usv-load: " << e.what()
                 << "\nusage: usv-load [--server PATH] [--clients N] [--seconds S] [--churn N] [--probes N]\n"
-                   "                [--frame-clients N] [--frame-requests N] [--check]\n";
+                   "                [--frame-clients N] [--frame-requests N] [--compare] [--check]\n";
       return 2;
     }
   }

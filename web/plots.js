@@ -117,8 +117,11 @@ const PLOTS = [
   { id: 'plot-lemma3', settled: true, series: [['tau_gap', '#ff9a2e'], ['tau_gap_bound', '#3ddc84'], ['xbar2_gap', '#e7edf5'], ['xbar2_gap_bound', '#9fb0c6']] },
 ];
 const DERIVED_LABELS = { err: 'ψ − ψd', lemma2_bound: 'bound (33)' };
-// The comparison's series: the same colour, dashed.
-const CMP_DASH = [5, 4];
+// The comparison's series: the same colour, lighter (half opaque). Dashed
+// would say the same, but a dashed stroke costs the canvas far more: with a
+// comparison over the whole 60 s window the main thread was busy 64-77% of
+// the time dashed against 57% lighter (docs/BENCHMARKS.md).
+const lighter = (hex) => `${hex}80`;
 // uPlot draws null as a gap; the buffer holds NaN where there is no value.
 const gaps = (a) => Array.from(a, (v) => (Number.isNaN(v) ? null : v));
 
@@ -147,7 +150,7 @@ export class Plots {
       for (const c of this.charts) this.observer.observe(c.el);
     }
   }
-  // Every chart, with the comparison's series (dashed, own legend entries)
+  // Every chart, with the comparison's series (lighter, own legend entries)
   // after the main ones when this.comparison is set.
   build() {
     const label = this.label, uPlot = this.uPlot;
@@ -158,7 +161,7 @@ export class Plots {
       // The desired heading is the main loop's unless the comparison has its own scenario.
       const own = (name) => name !== 'lemma2_bound' && (this.cmpDesired || !SHARED.includes(name));
       const cmp = !this.comparison ? [] : p.series.filter(([name]) => own(name)).map(([name, stroke, show]) => ({
-        name: CMP + name, stroke, show: show !== false && this.showComparison, label: `${label(name)} cmp`, dash: CMP_DASH, cmp: true }));
+        name: CMP + name, stroke: lighter(stroke), show: show !== false && this.showComparison, label: `${label(name)} cmp`, cmp: true }));
       const all = [...main, ...cmp];
       const opts = {
         width: Math.max(300, el.clientWidth),
@@ -170,7 +173,7 @@ export class Plots {
         ],
         series: [{ label: 't', value: (u, v) => (v == null ? '–' : v.toFixed(3)) },
           ...all.map((s) => ({ label: s.label, stroke: s.stroke, width: 1, show: s.show, points: { show: false },
-            ...(s.dash ? { dash: s.dash } : {}), value: (u, v) => (v == null ? '–' : v.toPrecision(5)) }))],
+            value: (u, v) => (v == null ? '–' : v.toPrecision(5)) }))],
         legend: { live: true },
         cursor: { drag: { x: false, y: false } },
       };

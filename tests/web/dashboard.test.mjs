@@ -255,17 +255,31 @@ describe('dashboard', () => {
     const cdp = await page.context().newCDPSession(page);
     await cdp.send('Performance.enable');
     const metric = async () => Object.fromEntries((await cdp.send('Performance.getMetrics')).metrics.map((m) => [m.name, m.value]));
-    const frames0 = await page.evaluate(() => window.__usv.stats.frames);
-    const m0 = await metric();
-    await sleep(5000);
-    const m1 = await metric();
-    const frames1 = await page.evaluate(() => window.__usv.stats.frames);
-    const wall = m1.Timestamp - m0.Timestamp;
-    const busy = (m1.TaskDuration - m0.TaskDuration) / wall;
+    // Main-thread busy fraction and redraws per second over 5 s of wall time.
+    const measure = async () => {
+      const frames0 = await page.evaluate(() => window.__usv.stats.frames);
+      const m0 = await metric();
+      await sleep(5000);
+      const m1 = await metric();
+      const frames1 = await page.evaluate(() => window.__usv.stats.frames);
+      const wall = m1.Timestamp - m0.Timestamp;
+      return { busy: (m1.TaskDuration - m0.TaskDuration) / wall, redraws: (frames1 - frames0) / wall, wall };
+    };
+    const { busy, redraws, wall } = await measure();
     const points = await page.evaluate(() => window.__usv.plots.charts[0].chart.data[0].length);
     const visible = await page.evaluate(() => window.__usv.plots.visibleCount());
     assert.equal(visible, 6, 'every open plot is on the screen (the lemmas stay folded)');
-    const result = { window_s: 60, plots_on_screen: visible, points_per_series: points, main_thread_busy: busy, redraws_per_s: (frames1 - frames0) / wall, wall_s: wall };
+    // The same with a comparison over the whole window: every plot then draws its series too.
+    await page.click('#cmp-unquantized');
+    await page.waitForFunction(() => window.__usv.comparison);
+    const tSet = await page.evaluate(() => window.__usv.buffer.lastT());
+    await page.selectOption('#time-scale', '10');
+    await page.waitForFunction((t) => window.__usv.buffer.lastT() > t + 62, tSet, { timeout: 20000 });
+    await page.selectOption('#time-scale', '1');
+    await sleep(500);
+    const compared = await measure();
+    const result = { window_s: 60, plots_on_screen: visible, points_per_series: points, main_thread_busy: busy, redraws_per_s: redraws, wall_s: wall,
+      with_comparison: { main_thread_busy: compared.busy, redraws_per_s: compared.redraws } };
     writeFileSync(path.join(artifacts, 'dashboard-perf.json'), JSON.stringify(result, null, 2) + '\n');
     console.log('dashboard perf:', JSON.stringify(result));
     const buffered = await page.evaluate(() => window.__usv.buffer.window(60).t.length);
@@ -273,6 +287,7 @@ describe('dashboard', () => {
     assert.ok(buffered > 10000, `60 s of samples behind the plots (${buffered})`);
     assert.ok(points > 500, `the plots draw the window (${points} points after min/max reduction)`);
     assert.ok(busy > 0 && busy < 1);  // measured; the figure itself goes to docs/BENCHMARKS.md
+    assert.ok(compared.busy > 0 && compared.busy < 1);
     await page.close();
   });
 
