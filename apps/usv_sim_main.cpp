@@ -13,6 +13,7 @@
 
 #include "apps/cli.hpp"
 #include "io/io.hpp"
+#include "sim/sweep.hpp"
 
 namespace {
 
@@ -30,13 +31,14 @@ constexpr std::array<cli::Flag, 6> kFlags = {{
      "\"compare\" object to --summary"},
     {"every", "N", "record samples k = 0, N, 2N, ... (default 1)"},
     {"summary", "FILE|-", "one JSON object of run metrics"},
-    {"sweep", "K=A:B:N", "N runs with K from A to B inclusive; CSV summary rows to stdout"},
+    {"sweep", "K=A:B:N[:log]", "N runs with K from A to B inclusive (log: spaced by ratio); CSV summary\n"
+                               "rows to stdout. Given twice, a grid over both keys (the first outermost)"},
     {"threads", "N", "sweep worker threads (default: all cores)"},
 }};
 
 void print_help() {
   std::cout << "usage: usv-sim [--<key> <value> ...] [--config FILE.json] [--csv FILE|-]\n"
-               "               [--every N] [--summary FILE|-] [--sweep KEY=START:STOP:COUNT]\n"
+               "               [--every N] [--summary FILE|-] [--sweep KEY=START:STOP:COUNT[:log]]...\n"
                "               [--threads N] [--compare KEY=VALUE[,KEY=VALUE...]]\n\n"
                "Simulates the quantized ESO/DSC heading controller on the Norrbin ship model.\n\n"
                "Output:\n"
@@ -46,57 +48,54 @@ void print_help() {
 
 int fail_usage(const std::vector<ParamError>& errors) { return cli::report_usage_errors("usv-sim", errors); }
 
-struct Sweep {
-  const usv::ParamSpec* spec = nullptr;
-  double start = 0, stop = 0;
-  long long count = 0;
-  double value(long long i) const {
-    return count == 1 ? start : start + (stop - start) * static_cast<double>(i) / (count - 1);
-  }
-};
-
-std::optional<ParamError> parse_sweep(const std::string& text, Sweep& sw) {
+// One --sweep axis: KEY=START:STOP:COUNT, optionally :log (or :linear).
+std::optional<ParamError> parse_sweep(const std::string& text, usv::SweepAxis& axis) {
+  const auto bad = ParamError{"sweep", "--sweep takes KEY=START:STOP:COUNT[:log], e.g. chi=0:0.01:64 or chi=0.0005:0.05:16:log"};
   const auto eq = text.find('=');
-  const auto c1 = text.find(':', eq == std::string::npos ? 0 : eq);
-  const auto c2 = c1 == std::string::npos ? c1 : text.find(':', c1 + 1);
-  if (eq == std::string::npos || c1 == std::string::npos || c2 == std::string::npos) {
-    return ParamError{"sweep", "--sweep takes KEY=START:STOP:COUNT, e.g. chi=0:0.01:64"};
+  if (eq == std::string::npos) return bad;
+  std::vector<std::string> parts;
+  for (std::size_t begin = eq + 1;;) {
+    const auto colon = text.find(':', begin);
+    parts.push_back(text.substr(begin, colon == std::string::npos ? std::string::npos : colon - begin));
+    if (colon == std::string::npos) break;
+    begin = colon + 1;
   }
+  if (parts.size() < 3 || parts.size() > 4) return bad;
   const std::string key = text.substr(0, eq);
-  sw.spec = usv::find_param(key);
-  if (sw.spec == nullptr || sw.spec->type != usv::ParamType::kReal) {
+  axis.spec = usv::find_param(key);
+  if (axis.spec == nullptr || axis.spec->type != usv::ParamType::kReal) {
     return ParamError{"sweep", "--sweep: '" + key + "' is not a numeric parameter"};
   }
   Params probe;
-  if (auto e = usv::set_param_from_text(probe, key, text.substr(eq + 1, c1 - eq - 1))) return e;
-  sw.start = sw.spec->get(probe);
-  if (auto e = usv::set_param_from_text(probe, key, text.substr(c1 + 1, c2 - c1 - 1))) return e;
-  sw.stop = sw.spec->get(probe);
-  if (!cli::parse_whole(text.substr(c2 + 1), 1, 100000, sw.count)) {
-    return ParamError{"sweep", "--sweep: COUNT must be a whole number from 1 to 100000"};
+  if (auto e = usv::set_param_from_text(probe, key, parts[0])) return e;
+  axis.start = axis.spec->get(probe);
+  if (auto e = usv::set_param_from_text(probe, key, parts[1])) return e;
+  axis.stop = axis.spec->get(probe);
+  if (!cli::parse_whole(parts[2], 1, usv::kMaxSweepRuns, axis.count)) {
+    return ParamError{"sweep", "--sweep: COUNT must be a whole number from 1 to " + std::to_string(usv::kMaxSweepRuns)};
   }
+  if (parts.size() == 4) {
+    if (parts[3] != "log" && parts[3] != "linear") return ParamError{"sweep", "--sweep: the spacing is log or linear, not '" + parts[3] + "'"};
+    axis.spacing = parts[3] == "log" ? usv::Spacing::kLog : usv::Spacing::kLinear;
+  }
+  if (auto e = usv::check_axis(axis)) return ParamError{"sweep", "--sweep: " + e->message};
   return std::nullopt;
 }
 
-// Runs every point of the sweep on `threads` workers and prints one CSV row a
-// run (with the comparison's metrics after the main loop's when there is one).
-int run_sweep(const Params& base, const Sweep& sw, const std::optional<usv::Overrides>& compare, unsigned threads) {
-  std::vector<Params> runs(static_cast<std::size_t>(sw.count), base);
-  std::vector<ParamError> errors;
-  for (long long i = 0; i < sw.count; ++i) {
-    sw.spec->set(runs[i], sw.value(i));
-    auto problems = usv::validate(runs[i]);
-    if (problems.empty() && compare) problems = usv::validate_comparison(runs[i], *compare);
-    for (auto& e : problems) errors.push_back({e.key, "sweep run " + std::to_string(i) + ": " + e.message});
-  }
-  if (!errors.empty()) return fail_usage(errors);
-
+// Runs every point of the sweep (one axis, or a grid over two, the first
+// outermost) on `threads` workers and prints one CSV row a run (with the
+// comparison's metrics after the main loop's when there is one).
+int run_sweep(const Params& base, const std::vector<usv::SweepAxis>& axes, const std::optional<usv::Overrides>& compare,
+              unsigned threads) {
+  std::vector<Params> runs;
+  if (auto errors = usv::sweep_params(base, axes, compare, runs); !errors.empty()) return fail_usage(errors);
+  const long long count = static_cast<long long>(runs.size());
   std::vector<usv::ComparedResult> results(runs.size());
   std::atomic<long long> next{0}, done{0};
   const bool progress = isatty(STDERR_FILENO) != 0;
   std::mutex progress_mutex;
   auto worker = [&] {
-    for (long long i; (i = next.fetch_add(1)) < sw.count;) {
+    for (long long i; (i = next.fetch_add(1)) < count;) {
       if (compare) {
         results[i] = usv::run(runs[i], *compare, [](const usv::Sample&, const usv::Sample*) {});
       } else {
@@ -105,9 +104,9 @@ int run_sweep(const Params& base, const Sweep& sw, const std::optional<usv::Over
       const long long d = ++done;
       if (progress) {
         std::lock_guard lock(progress_mutex);
-        const int width = 40, filled = static_cast<int>(width * d / sw.count);
+        const int width = 40, filled = static_cast<int>(width * d / count);
         std::fprintf(stderr, "\r[%s%s] %lld/%lld", std::string(filled, '#').c_str(),
-                     std::string(width - filled, ' ').c_str(), d, sw.count);
+                     std::string(width - filled, ' ').c_str(), d, count);
         std::fflush(stderr);
       }
     }
@@ -117,9 +116,13 @@ int run_sweep(const Params& base, const Sweep& sw, const std::optional<usv::Over
   for (auto& t : pool) t.join();
   if (progress) std::fprintf(stderr, "\n");
 
-  std::string out = io::sweep_header(sw.spec->key, compare.has_value());
+  std::vector<std::string_view> keys;
+  for (const auto& a : axes) keys.push_back(a.spec->key);
+  std::string out = io::sweep_header(keys, compare.has_value());
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    io::append_sweep_row(out, sw.spec->get(runs[i]), results[i].main, compare ? &results[i].comparison : nullptr);
+    std::vector<double> values;
+    for (const auto& a : axes) values.push_back(a.spec->get(runs[i]));
+    io::append_sweep_csv_row(out, io::sweep_row(values, results[i].main, compare ? &results[i].comparison : nullptr));
   }
   std::fwrite(out.data(), 1, out.size(), stdout);
   return 0;
@@ -147,13 +150,14 @@ int main(int argc, char** argv) {
     print_help();
     return 0;
   }
-  std::string csv_path, summary_path, sweep_text;
+  std::string csv_path, summary_path;
+  std::vector<std::string> sweep_texts;
   std::optional<usv::Overrides> compare;
   long long every = 1, threads = std::max(1u, std::thread::hardware_concurrency());
   for (const auto& [name, value] : args.other) {
     if (name == "csv") csv_path = value;
     if (name == "summary") summary_path = value;
-    if (name == "sweep") sweep_text = value;
+    if (name == "sweep") sweep_texts.push_back(value);
     if (name == "compare") {
       compare.emplace();
       cli::parse_overrides(name, value, *compare, args.errors);
@@ -165,18 +169,29 @@ int main(int argc, char** argv) {
       args.errors.push_back({"threads", "--threads must be a whole number from 1 to 256"});
     }
   }
-  Sweep sweep;
-  if (!sweep_text.empty()) {
-    if (auto e = parse_sweep(sweep_text, sweep)) args.errors.push_back(*e);
+  std::vector<usv::SweepAxis> axes;
+  for (const std::string& text : sweep_texts) {
+    usv::SweepAxis axis;
+    if (auto e = parse_sweep(text, axis)) args.errors.push_back(*e);
+    axes.push_back(axis);
+  }
+  if (!sweep_texts.empty()) {
+    if (sweep_texts.size() > 2) args.errors.push_back({"sweep", "--sweep is given once (one key) or twice (a grid)"});
+    if (axes.size() == 2 && args.errors.empty() && axes[0].spec == axes[1].spec) {
+      args.errors.push_back({"sweep", "a grid needs two different keys"});
+    }
+    if (args.errors.empty() && usv::sweep_runs(axes) > usv::kMaxSweepRuns) {
+      args.errors.push_back({"sweep", "the grid has more than " + std::to_string(usv::kMaxSweepRuns) + " runs"});
+    }
     if (!csv_path.empty() || !summary_path.empty()) {
       args.errors.push_back({"sweep", "--sweep writes its own CSV to stdout; drop --csv/--summary"});
     }
   }
-  if (compare && args.errors.empty() && sweep_text.empty()) {
+  if (compare && args.errors.empty() && sweep_texts.empty()) {
     for (auto& e : usv::validate_comparison(args.params, *compare)) args.errors.push_back(e);
   }
   if (!args.errors.empty()) return fail_usage(args.errors);
-  if (!sweep_text.empty()) return run_sweep(args.params, sweep, compare, static_cast<unsigned>(threads));
+  if (!axes.empty()) return run_sweep(args.params, axes, compare, static_cast<unsigned>(threads));
 
   // Without an output flag, the summary goes to stdout.
   if (csv_path.empty() && summary_path.empty()) summary_path = "-";

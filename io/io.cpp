@@ -303,48 +303,101 @@ std::string csv_header(bool with_comparison) {
   return h + '\n';
 }
 
-// The metric columns of a sweep row, after the swept key.
+// The metric columns of a sweep row, after the swept keys.
 constexpr std::string_view kSweepMetricNames[] = {
     "steps", "executions_tau", "executions_q_tau", "messages_q_psi", "messages_q_r", "messages_q_tau",
     "rms_heading_error", "max_abs_heading_error", "diverged", "reason", "bits_fixed_q_psi", "bits_fixed_q_r",
     "bits_fixed_q_tau", "bits_delta_q_psi", "bits_delta_q_r", "bits_delta_q_tau", "bits_per_s_fixed",
     "bits_per_s_delta"};
 
-std::string sweep_header(std::string_view key, bool with_comparison) {
-  std::string h(key);
-  for (std::string_view name : kSweepMetricNames) h.append(",").append(name);
-  if (with_comparison) {
-    for (std::string_view name : kSweepMetricNames) h.append(",").append(kComparisonPrefix).append(name);
+std::optional<ParamError> axis_from_json(const json& obj, SweepAxis& out) {
+  const ParamError shape{"axes", "each axis is {\"key\": a parameter, \"start\": a number, \"stop\": a number, "
+                                 "\"count\": a whole number, \"spacing\": \"linear\" or \"log\" (optional)}."};
+  if (!obj.is_object()) return shape;
+  SweepAxis a;
+  for (const auto& [k, v] : obj.items()) {
+    if (k == "key" && v.is_string()) {
+      a.spec = find_param(v.get_ref<const std::string&>());
+      if (a.spec == nullptr) return ParamError{"axes", "'" + v.get<std::string>() + "' is not a parameter."};
+    } else if ((k == "start" || k == "stop") && v.is_number()) {
+      (k == "start" ? a.start : a.stop) = v.get<double>();
+    } else if (k == "count" && v.is_number_integer()) {
+      a.count = v.get<long long>();
+    } else if (k == "spacing" && v.is_string() && (v == "linear" || v == "log")) {
+      a.spacing = v == "log" ? Spacing::kLog : Spacing::kLinear;
+    } else {
+      return shape;
+    }
   }
-  return h + '\n';
+  if (a.spec == nullptr || !obj.contains("start") || !obj.contains("stop") || !obj.contains("count")) return shape;
+  if (auto e = check_axis(a)) return ParamError{"axes", e->message};
+  out = a;
+  return std::nullopt;
+}
+
+std::vector<std::string> sweep_columns(std::span<const std::string_view> keys, bool with_comparison) {
+  std::vector<std::string> cols(keys.begin(), keys.end());
+  for (std::string_view name : kSweepMetricNames) cols.emplace_back(name);
+  if (with_comparison) {
+    for (std::string_view name : kSweepMetricNames) cols.push_back(std::string(kComparisonPrefix).append(name));
+  }
+  return cols;
 }
 
 namespace {
 
-void append_sweep_fields(std::string& out, const RunResult& r) {
+// The cells of kSweepMetricNames for one run, in that order.
+void add_sweep_cells(json& row, const RunResult& r) {
   const Metrics& m = r.metrics;
-  out += ',' + std::to_string(r.steps) + ',' + std::to_string(m.executions_tau) + ',' +
-         std::to_string(m.executions_q_tau) + ',' + std::to_string(m.q_psi.messages) + ',' +
-         std::to_string(m.q_r.messages) + ',' + std::to_string(m.q_tau.messages) + ',' +
-         format_number(m.rms_heading_error) + ',' + format_number(m.max_abs_heading_error) + ',' +
-         (r.status == RunStatus::kDiverged ? "true" : "false") + ",\"" + r.divergence_reason + "\"";
   const long long fixed = m.q_psi.bits_fixed + m.q_r.bits_fixed + m.q_tau.bits_fixed;
   const long long delta = m.q_psi.bits_delta + m.q_r.bits_delta + m.q_tau.bits_delta;
-  for (long long v : {m.q_psi.bits_fixed, m.q_r.bits_fixed, m.q_tau.bits_fixed, m.q_psi.bits_delta,
-                      m.q_r.bits_delta, m.q_tau.bits_delta}) {
-    out += ',' + std::to_string(v);
-  }
   const double seconds = m.duration_s > 0 ? m.duration_s : 1.0;
-  out += ',' + format_number(static_cast<double>(fixed) / seconds) + ',' +
-         format_number(static_cast<double>(delta) / seconds);
+  for (long long v : {r.steps, m.executions_tau, m.executions_q_tau, m.q_psi.messages, m.q_r.messages, m.q_tau.messages}) {
+    row.push_back(v);
+  }
+  row.push_back(m.rms_heading_error);
+  row.push_back(m.max_abs_heading_error);
+  row.push_back(r.status == RunStatus::kDiverged);
+  row.push_back(r.divergence_reason);
+  for (long long v : {m.q_psi.bits_fixed, m.q_r.bits_fixed, m.q_tau.bits_fixed, m.q_psi.bits_delta, m.q_r.bits_delta,
+                      m.q_tau.bits_delta}) {
+    row.push_back(v);
+  }
+  row.push_back(static_cast<double>(fixed) / seconds);
+  row.push_back(static_cast<double>(delta) / seconds);
 }
 
 }  // namespace
 
-void append_sweep_row(std::string& out, double value, const RunResult& r, const RunResult* cmp) {
-  out += format_number(value);
-  append_sweep_fields(out, r);
-  if (cmp != nullptr) append_sweep_fields(out, *cmp);
+json sweep_row(std::span<const double> values, const RunResult& r, const RunResult* cmp) {
+  json row = json::array();
+  for (double v : values) row.push_back(v);
+  add_sweep_cells(row, r);
+  if (cmp != nullptr) add_sweep_cells(row, *cmp);
+  return row;
+}
+
+std::string sweep_header(std::span<const std::string_view> keys, bool with_comparison) {
+  std::string h;
+  for (const std::string& c : sweep_columns(keys, with_comparison)) h.append(h.empty() ? "" : ",").append(c);
+  return h + '\n';
+}
+
+void append_sweep_csv_row(std::string& out, const json& row) {
+  bool first = true;
+  for (const json& cell : row) {
+    if (!first) out += ',';
+    first = false;
+    if (cell.is_boolean()) {
+      out += cell.get<bool>() ? "true" : "false";
+    } else if (cell.is_string()) {
+      out.append("\"").append(cell.get_ref<const std::string&>()).append("\"");
+    } else if (cell.is_number_integer()) {
+      out += std::to_string(cell.get<long long>());
+    } else {
+      out += format_number(cell.get<double>());
+    }
+  }
   out += '\n';
 }
 

@@ -16,6 +16,7 @@
 #include "sim/comparison.hpp"
 #include "sim/params.hpp"
 #include "sim/simulation.hpp"
+#include "sim/sweep.hpp"
 
 namespace usv::io {
 
@@ -82,10 +83,17 @@ std::string csv_header(bool with_comparison = false);
 void append_csv_row(std::string& out, const Sample& s, const Params& p);
 void append_csv_row(std::string& out, const Sample& s, const Params& p, const Sample* cmp, const Params& cmp_p);
 
-// A sweep's CSV: one row a run, the swept key's value then the run's metrics
-// (and, with a comparison, the comparison's, each name with kComparisonPrefix).
-std::string sweep_header(std::string_view key, bool with_comparison);
-void append_sweep_row(std::string& out, double value, const RunResult& r, const RunResult* cmp);
+// A sweep's table (the CLI's CSV, the server's sweep results): one row a run,
+// the swept keys' values, then the run's metrics (and, with a comparison, the
+// comparison's, each name with kComparisonPrefix). A row is a JSON array of
+// cells (numbers, a bool, a string); its CSV line is the same cells.
+// One sweep axis from {"key": name, "start": x, "stop": y, "count": n,
+// "spacing": "linear" | "log"} (spacing optional), checked by check_axis().
+std::optional<ParamError> axis_from_json(const json& obj, SweepAxis& out);
+std::vector<std::string> sweep_columns(std::span<const std::string_view> keys, bool with_comparison);
+json sweep_row(std::span<const double> values, const RunResult& r, const RunResult* cmp);
+std::string sweep_header(std::span<const std::string_view> keys, bool with_comparison);
+void append_sweep_csv_row(std::string& out, const json& row);
 
 // The ship picture's shapes (render/picture.hpp) as JSON: colours as
 // [r, g, b, a] in 0..1, frames and elements with their fields by name.

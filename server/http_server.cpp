@@ -7,6 +7,8 @@
 #include <filesystem>
 
 #include "io/io.hpp"
+#include "io/trajectory.hpp"
+#include "sim/sweep.hpp"
 #include "server/pacer.hpp"
 #include "server/stream_limits.hpp"
 #include "server/views.hpp"
@@ -84,11 +86,14 @@ struct HttpServer::Impl {
   explicit Impl(ServerOptions o)
       : options(std::move(o)),
         manager(ManagerOptions{options.max_sessions, options.idle_timeout}),
-        pacer(manager) {}
+        pacer(manager),
+        batch(options.batch) {}
 
   ServerOptions options;
   SessionManager manager;
   Pacer pacer;
+  BatchRunner batch;
+  std::atomic<std::size_t> batch_runs{0};  // POST /api/runs in progress
   Listener http;
   std::atomic<bool> stopping{false};
   std::atomic<std::size_t> streams{0};
@@ -137,10 +142,44 @@ struct HttpServer::Impl {
     return true;
   }
 
+  // Parameters of a batch request: the server's defaults with the body's
+  // table keys, and its comparison; each run at most max_batch_samples.
+  bool batch_params(const json& body, std::span<const std::string_view> extra, Params& p,
+                    std::optional<Overrides>& compare, httplib::Response& res);
+
   void routes();
+  void batch_routes();
   void stream(const httplib::Request& req, httplib::Response& res);
   bool stream_step(StreamState& st, httplib::DataSink& sink);
 };
+
+bool HttpServer::Impl::batch_params(const json& body, std::span<const std::string_view> extra, Params& p,
+                                    std::optional<Overrides>& compare, httplib::Response& res) {
+  p = options.defaults;
+  if (auto errors = io::apply_json(body, p, extra); !errors.empty()) {
+    send_param_errors(res, errors);
+    return false;
+  }
+  if (body.contains("compare")) {
+    compare.emplace();
+    auto errors = io::overrides_from_json(body["compare"], *compare, false);
+    if (errors.empty()) errors = validate_comparison(p, *compare);
+    if (!errors.empty()) {
+      send_param_errors(res, errors);
+      return false;
+    }
+  }
+  return true;
+}
+
+// Every run of a batch request stays under the sample cap.
+bool within_samples(const Params& p, long long cap, httplib::Response& res) {
+  const long long samples = std::llround(p.duration / p.dt) + 1;
+  if (samples <= cap) return true;
+  send_error(res, 400, "A batch run may hold at most " + std::to_string(cap) + " samples (duration/dt); this one " +
+                           std::to_string(samples) + ".", "duration");
+  return false;
+}
 
 void HttpServer::Impl::routes() {
   http.Get("/api/health", [this](const httplib::Request&, httplib::Response& res) {
@@ -293,6 +332,8 @@ void HttpServer::Impl::routes() {
               send_json(res, 200, state_json(s->view()));
             });
 
+  batch_routes();
+
   http.Get(R"(/api/sessions/([0-9a-f]+)/stream)",
            [this](const httplib::Request& req, httplib::Response& res) { stream(req, res); });
 
@@ -313,6 +354,178 @@ void HttpServer::Impl::routes() {
              if (png.empty()) return send_error(res, 503, "No frame: " + error);
              res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
            });
+}
+
+// POST /api/runs (one complete run, answered at once) and /api/sweeps (a job
+// for the batch workers, with progress over SSE).
+void HttpServer::Impl::batch_routes() {
+  http.Post("/api/runs", [this](const httplib::Request& req, httplib::Response& res) {
+    json body;
+    if (!body_object(req, res, true, body)) return;
+    static constexpr std::string_view kExtra[] = {"compare", "points", "columns"};
+    Params p;
+    std::optional<Overrides> compare;
+    if (!batch_params(body, kExtra, p, compare, res) || !within_samples(p, options.max_batch_samples, res)) return;
+    long long points = io::kDefaultTrajectoryPoints;
+    if (body.contains("points")) {
+      const json& v = body["points"];
+      if (!v.is_number_integer() || v.get<long long>() < 2 || v.get<long long>() > io::kMaxTrajectoryPoints) {
+        return send_error(res, 400, "points must be a whole number from 2 to " + std::to_string(io::kMaxTrajectoryPoints) + ".", "points");
+      }
+      points = v.get<long long>();
+    }
+    std::vector<std::size_t> columns;
+    if (body.contains("columns")) {
+      const json& v = body["columns"];
+      if (!v.is_array() || v.empty() || v.size() > kSampleColumns.size()) {
+        return send_error(res, 400, "columns must be a non-empty array of sample column names (see GET /api/schema).", "columns");
+      }
+      for (const json& name : v) {
+        std::size_t c = 0;
+        while (c < kSampleColumns.size() && !(name.is_string() && kSampleColumns[c].name == name.get<std::string>())) ++c;
+        if (c == kSampleColumns.size()) {
+          return send_error(res, 400, "'" + name.dump() + "' is not a sample column (see GET /api/schema).", "columns");
+        }
+        columns.push_back(c);
+      }
+    } else {
+      for (std::size_t c = 1; c < kSampleColumns.size(); ++c) columns.push_back(c);  // every column but t
+    }
+    if (batch_runs.fetch_add(1) >= options.max_batch_runs) {
+      batch_runs.fetch_sub(1);
+      return send_error(res, 503, "The server is already answering " + std::to_string(options.max_batch_runs) +
+                                      " batch runs; try again in a moment.");
+    }
+    const long long samples = std::llround(p.duration / p.dt) + 1;
+    io::Trajectory main_t(samples, points, columns), cmp_t(samples, points, columns);
+    json answer;
+    if (compare) {
+      const Params cp = compare->apply(p);
+      const ComparedResult r = run(p, *compare, [&](const Sample& s, const Sample* c) {
+        main_t.add(s, p);
+        if (c != nullptr) cmp_t.add(*c, cp);
+      });
+      answer["summary"] = io::summary_to_json(p, r.main);
+      answer["summary"]["compare"] = io::comparison_summary_to_json(p, *compare, r.comparison);
+      answer["trajectory"] = main_t.to_json();
+      answer["trajectory"].update(cmp_t.to_json(kComparisonPrefix));
+    } else {
+      const RunResult r = run(p, [&](const Sample& s) { main_t.add(s, p); });
+      answer["summary"] = io::summary_to_json(p, r);
+      answer["trajectory"] = main_t.to_json();
+    }
+    batch_runs.fetch_sub(1);
+    answer["points"] = points;
+    answer["samples"] = samples;
+    send_json(res, 200, answer);
+  });
+
+  http.Post("/api/sweeps", [this](const httplib::Request& req, httplib::Response& res) {
+    json body;
+    if (!body_object(req, res, false, body)) return;
+    static constexpr std::string_view kExtra[] = {"compare", "axes"};
+    Params p;
+    std::optional<Overrides> compare;
+    if (!batch_params(body, kExtra, p, compare, res)) return;
+    const json axes_json = body.contains("axes") ? body["axes"] : json();
+    if (!axes_json.is_array() || axes_json.empty() || axes_json.size() > 2) {
+      return send_error(res, 400, "axes must be an array of one or two sweeps like {\"key\": \"chi\", \"start\": 0, "
+                                  "\"stop\": 0.05, \"count\": 64, \"spacing\": \"linear\"}.", "axes");
+    }
+    std::vector<SweepAxis> axes;
+    for (const json& a : axes_json) {
+      SweepAxis axis;
+      if (auto e = io::axis_from_json(a, axis)) return send_error(res, 400, "axes: " + e->message, "axes");
+      axes.push_back(axis);
+    }
+    if (axes.size() == 2 && axes[0].spec == axes[1].spec) return send_error(res, 400, "axes: a grid needs two different keys.", "axes");
+    const long long total = sweep_runs(axes);
+    if (total > batch.max_runs_per_job()) {
+      return send_error(res, 400, "A sweep may hold at most " + std::to_string(batch.max_runs_per_job()) + " runs; this one has " +
+                                      std::to_string(total) + ".", "axes");
+    }
+    std::vector<Params> runs;
+    if (auto errors = sweep_params(p, axes, compare, runs); !errors.empty()) return send_param_errors(res, errors);
+    for (const Params& r : runs) {
+      if (!within_samples(r, options.max_batch_samples, res)) return;
+    }
+    std::vector<std::vector<double>> values;
+    std::vector<std::string_view> keys;
+    for (const SweepAxis& a : axes) keys.push_back(a.spec->key);
+    for (const Params& r : runs) {
+      std::vector<double> v;
+      for (const SweepAxis& a : axes) v.push_back(a.spec->get(r));
+      values.push_back(std::move(v));
+    }
+    const SubmitResult sub = batch.submit(std::move(runs), std::move(values), compare, io::sweep_columns(keys, compare.has_value()),
+                                          axes_json, req.remote_addr);
+    if (sub.id.empty()) return send_error(res, sub.http_status, sub.error);
+    json answer = sweep_json(*batch.view(sub.id));
+    answer["token"] = sub.token;
+    answer["events"] = "/api/sweeps/" + sub.id + "/events";
+    send_json(res, 202, answer);
+  });
+
+  http.Get(R"(/api/sweeps/([0-9a-f]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    const auto v = batch.view(req.matches[1]);
+    if (!v) return send_error(res, 404, "No sweep with id '" + std::string(req.matches[1]) + "' (finished sweeps are kept for a while).");
+    if (req.has_param("format") && req.get_param_value("format") == "csv") {
+      std::string csv;
+      for (const std::string& c : v->columns) csv.append(csv.empty() ? "" : ",").append(c);
+      csv += '\n';
+      for (const json& row : v->rows) io::append_sweep_csv_row(csv, row);
+      res.set_content(csv, "text/csv");
+      return;
+    }
+    send_json(res, 200, sweep_json(*v));
+  });
+
+  http.Delete(R"(/api/sweeps/([0-9a-f]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string auth = req.get_header_value("Authorization");
+    const std::string token = auth.rfind("Bearer ", 0) == 0 ? auth.substr(7) : "";
+    const int status = batch.cancel(req.matches[1], token);
+    if (status == 404) return send_error(res, 404, "No sweep with id '" + std::string(req.matches[1]) + "'.");
+    if (status == 403) return send_error(res, token.empty() ? 401 : 403, "Cancelling needs 'Authorization: Bearer <token>' with the token POST /api/sweeps returned.");
+    send_json(res, 200, sweep_json(*batch.view(req.matches[1])));
+  });
+
+  http.Get(R"(/api/sweeps/([0-9a-f]+)/events)", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string id = req.matches[1];
+    if (!batch.view(id)) return send_error(res, 404, "No sweep with id '" + id + "'.");
+    if (streams.fetch_add(1) >= options.max_streams) {
+      streams.fetch_sub(1);
+      return send_error(res, 503, "The server already serves its maximum of " + std::to_string(options.max_streams) + " streams.");
+    }
+    auto sent = std::make_shared<long long>(0);  // rows sent so far
+    auto seen = std::make_shared<std::uint64_t>(~0ull);
+    res.set_header("Cache-Control", "no-cache");
+    res.set_header("X-Accel-Buffering", "no");
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [this, id, sent, seen](std::size_t, httplib::DataSink& sink) {
+          // One event per change (at most every 100 ms): the runs done and the rows finished since the last.
+          while (true) {
+            if (stopping.load() || !sink.is_writable()) return false;
+            auto v = batch.view(id, *sent);
+            if (!v) return false;
+            const bool finished = v->status == JobStatus::kDone || v->status == JobStatus::kCancelled;
+            if (v->version != *seen) {
+              *seen = v->version;
+              *sent += static_cast<long long>(v->rows.size());
+              const std::string frame = "data: " + sweep_json(*v).dump() + "\n\n";
+              if (!sink.write(frame.data(), frame.size())) return false;
+              if (finished) {
+                sink.done();
+                return true;
+              }
+              std::this_thread::sleep_for(std::chrono::milliseconds(100));
+              continue;
+            }
+            batch.wait_change(id, *seen, Clock::now() + kWaitSlice);
+          }
+        },
+        [this](bool) { streams.fetch_sub(1); });
+  });
 }
 
 void HttpServer::Impl::stream(const httplib::Request& req, httplib::Response& res) {
@@ -439,12 +652,14 @@ void HttpServer::stop() {
   Impl& m = *impl_;
   if (m.stopping.exchange(true)) return;
   m.pacer.stop();
+  m.batch.stop();
   m.manager.wake_all();  // streams waiting on a session notice `stopping`
   m.http.stop();
 }
 
 bool HttpServer::is_running() const { return impl_->http.is_running(); }
 SessionManager& HttpServer::sessions() { return impl_->manager; }
+BatchRunner& HttpServer::batch() { return impl_->batch; }
 std::size_t HttpServer::open_streams() const { return impl_->streams.load(); }
 
 }  // namespace usv::server

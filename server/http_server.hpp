@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "server/batch.hpp"
 #include "server/session_manager.hpp"
 
 namespace usv::server {
@@ -34,6 +35,9 @@ struct ServerOptions {
   std::size_t max_body_bytes = 16 * 1024;
   Params defaults;      // what a new session starts from before its own keys
   FrameFunction frame;  // optional
+  BatchOptions batch;   // POST /api/sweeps
+  std::size_t max_batch_runs = 2;        // POST /api/runs answered at once; beyond: 503
+  long long max_batch_samples = 2000000;  // samples of one run of /api/runs or /api/sweeps
 };
 
 class HttpServer {
@@ -52,6 +56,7 @@ class HttpServer {
   bool is_running() const;
 
   SessionManager& sessions();
+  BatchRunner& batch();
   std::size_t open_streams() const;
 
  private:

@@ -111,6 +111,11 @@ json stream_event_json(const std::string& id, const std::string& label, const St
   return j;
 }
 
+json sweep_json(const SweepJobView& v) {
+  return {{"id", v.id},         {"status", job_status_name(v.status)}, {"total", v.total}, {"done", v.done},
+          {"columns", v.columns}, {"axes", v.axes},                     {"rows_from", v.rows_from}, {"rows", v.rows}};
+}
+
 json schema_json(const Params& defaults) {
   json schema = io::schema_to_json(defaults);
   schema["columns"] = io::columns_to_json();

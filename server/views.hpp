@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/batch.hpp"
 #include "server/session.hpp"
 
 namespace usv::server {
@@ -21,6 +22,10 @@ json detail_json(const SessionView& v);   // GET /api/sessions/{id}
 // status_json plus the rows (columns of the streamed samples), the metrics,
 // the lag, and the samples skipped.
 json stream_event_json(const std::string& id, const std::string& label, const StreamBatch& b);
+
+// A sweep job: id, status, runs done of total, its columns and axes, and the
+// rows from rows_from on.
+json sweep_json(const SweepJobView& v);
 
 // GET /api/schema: the parameter table (with the server's defaults), the
 // sample columns, the time-scale range, the stream caps, and what the ship

@@ -2,6 +2,7 @@
 add_library(usv_sim
   params.cpp
   comparison.cpp
+  sweep.cpp
   metrics.cpp
   simulation.cpp
   lyapunov.cpp

@@ -103,6 +103,19 @@ class Lockstep {
   long long cmp_from_k_ = 0;
 };
 
+// Steps `run` to the end of the main loop's duration (or until it diverges),
+// asking keep_going() every 1024 samples; false if it stopped early. The
+// loops' samples and metrics are those of the batch runs below.
+template <class KeepGoing>
+bool run_to_end(Lockstep& run, KeepGoing&& keep_going) {
+  const Simulation& main = run.main();
+  while (main.sample().k < main.total_steps() && main.status() == RunStatus::kRunning) {
+    run.step();
+    if ((main.sample().k & 1023) == 0 && !keep_going()) return false;
+  }
+  return true;
+}
+
 // The outcome of a batch run with a comparison.
 struct ComparedResult {
   RunResult main, comparison;

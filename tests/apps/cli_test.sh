@@ -82,4 +82,18 @@ done
 "$sim" --duration 5 --dt 0.005 --compare epsilon=0.005 --summary "$tmp/cd.json" 2>"$tmp/cderr"
 check "a comparison that diverges alone: exit 0, the main loop completes" "[ $? -eq 0 ] && grep -q 'comparison diverged' $tmp/cderr && node -e \"const j=JSON.parse(require('fs').readFileSync('$tmp/cd.json')); process.exit(j.steps===1000 && !j.diverged && j.compare.diverged && j.compare.steps<1000 ? 0 : 1)\""
 
+# Sweeps over two keys (a grid, the first outermost) and logarithmic spacing.
+"$sim" --duration 1 --sweep chi=0.001:0.1:3:log --sweep epsilon=0.01:0.03:2 >"$tmp/g.csv"
+check "grid: header names both keys, 3 x 2 rows" "head -1 $tmp/g.csv | grep -q '^chi,epsilon,steps,' && [ \$(wc -l <$tmp/g.csv) -eq 7 ]"
+check "grid: log spacing 0.001, 0.01, 0.1 (ratio 10), first key outermost" "awk -F, 'NR > 1 {c[NR-1] = \$1; e[NR-1] = \$2} END {ok = c[1] == 0.001 && c[6] == 0.1 && c[3] > 0.01 * (1 - 1e-12) && c[3] < 0.01 * (1 + 1e-12) && c[1] == c[2] && c[3] == c[4] && e[1] == 0.01 && e[2] == 0.03 && e[5] == 0.01; exit !ok}' $tmp/g.csv"
+mid=$(sed -n 4p "$tmp/g.csv" | cut -d, -f1)
+"$sim" --duration 1 --chi "$mid" --epsilon 0.01 --sweep c1=1.5:1.5:1 >"$tmp/g1.csv"
+check "grid: a row is the run of its values" "[ \"\$(sed -n 4p $tmp/g.csv | cut -d, -f3-)\" = \"\$(sed -n 2p $tmp/g1.csv | cut -d, -f2-)\" ]"
+for bad in "--sweep chi=0:0.1:3:log" "--sweep chi=0:0.1:3:cubic" "--sweep chi=0:0.1:3 --sweep chi=0:1:2" "--sweep chi=0:0.1:3 --sweep c1=1:2:2 --sweep c2=1:2:2" "--sweep chi=0:0.01:400 --sweep c1=1:2:400"; do
+  # shellcheck disable=SC2086
+  "$sim" $bad >"$tmp/gbad.csv" 2>"$tmp/gerr"
+  rc=$?
+  check "'$bad' exits 2, prints no rows, explains" "[ $rc -eq 2 ] && [ ! -s $tmp/gbad.csv ] && [ -s $tmp/gerr ]"
+done
+
 [ "$fails" -eq 0 ]

@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+
+#include "io/io.hpp"
 
 namespace usv::server::testing {
 namespace {
@@ -713,6 +716,186 @@ TEST(HttpComparisonTest, StreamsAndFollowersCarryTheComparisonsColumnsAndMetrics
     EXPECT_EQ(ev.data["comparison"]["status"], "running");
     EXPECT_TRUE(ev.data["comparison"]["metrics"].contains("bits_per_s_delta_q_tau"));
   }
+}
+
+}  // namespace
+}  // namespace usv::server::testing
+
+namespace usv::server::testing {
+namespace {
+
+// Batch runs and sweeps: the answers, the limits, cancelling.
+json post_json(const TestServer& s, const std::string& path, const std::string& body, int* status,
+               const httplib::Headers& headers = {}) {
+  auto r = s.client().Post(path, headers, body, "application/json");
+  if (!r) return json();
+  *status = r->status;
+  return json::parse(r->body, nullptr, false);
+}
+
+TEST(BatchTest, ARunAnswersItsSummaryAndATrajectoryOfAtMostNPointsAColumn) {
+  TestServer s;
+  int status = 0;
+  const json a = post_json(s, "/api/runs", R"({"duration": 20, "chi": 0.01, "points": 400, "columns": ["psi", "q_tau"]})", &status);
+  ASSERT_EQ(status, 200) << a.dump();
+  Params p;
+  p.duration = 20;
+  find_param("chi")->set(p, 0.01);
+  EXPECT_EQ(a["summary"], io::summary_to_json(p, run(p)));  // the CLI's summary, exactly
+  const json& t = a["trajectory"];
+  EXPECT_EQ(t.size(), 3u);  // t, psi, q_tau
+  ASSERT_EQ(t["t"].size(), 400u);
+  EXPECT_EQ(t["psi"].size(), 400u);
+  // Min and max per bucket of equal counts: each bucket's pair brackets every sample in it.
+  std::vector<double> q;
+  run(p, [&](const Sample& smp) { q.push_back(smp.q_tau); });
+  // Sample k belongs to bucket floor(k B / n): equal counts to within one.
+  const std::size_t buckets = 200, n = q.size();
+  std::vector<double> lo(buckets, 1e300), hi(buckets, -1e300);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t b = k * buckets / n;
+    lo[b] = std::min(lo[b], q[k]);
+    hi[b] = std::max(hi[b], q[k]);
+  }
+  for (std::size_t b = 0; b < buckets; ++b) {
+    ASSERT_EQ(t["q_tau"][2 * b], lo[b]) << b;
+    ASSERT_EQ(t["q_tau"][2 * b + 1], hi[b]) << b;
+  }
+  EXPECT_EQ(t["t"][0], 0.0);
+  EXPECT_EQ(t["t"].back(), 20.0);
+  // With a comparison: its summary and its columns.
+  const json c = post_json(s, "/api/runs", R"({"duration": 5, "compare": {"chi": 0}, "points": 100, "columns": ["psi"]})", &status);
+  ASSERT_EQ(status, 200) << c.dump();
+  Params q5;
+  q5.duration = 5;
+  const ComparedResult r = run(q5, Overrides::unquantized(), [](const Sample&, const Sample*) {});
+  EXPECT_EQ(c["summary"]["compare"], io::comparison_summary_to_json(q5, Overrides::unquantized(), r.comparison));
+  EXPECT_EQ(c["trajectory"]["cmp_psi"].size(), 100u);
+}
+
+TEST(BatchTest, BadRunsAreRefusedWithAClearError) {
+  TestServer s;
+  const std::pair<const char*, const char*> bad[] = {
+      {R"({"points": 1})", "points"},        {R"({"points": 100000})", "points"}, {R"({"points": 10.5})", "points"},
+      {R"({"columns": ["nope"]})", "columns"}, {R"({"columns": []})", "columns"},  {R"({"chi": -1})", "chi"},
+      {R"({"duration": 36000})", "duration"}, {R"({"compare": {"dt": 0.1}})", "dt"}, {R"({"nope": 1})", "nope"}};
+  for (const auto& [body, key] : bad) {
+    int status = 0;
+    const json e = post_json(s, "/api/runs", body, &status);
+    EXPECT_EQ(status, 400) << body;
+    EXPECT_EQ(e["key"], key) << body << " " << e.dump();
+  }
+}
+
+TEST(BatchTest, ASweepEndsWithTheRowsOfTheCliSweep) {
+  TestServer s;
+  int status = 0;
+  const json sub = post_json(s, "/api/sweeps",
+                             R"({"duration": 2, "axes": [{"key": "chi", "start": 0.001, "stop": 0.05, "count": 3, "spacing": "log"},
+                                                         {"key": "epsilon", "start": 0.01, "stop": 0.02, "count": 2}]})",
+                             &status);
+  ASSERT_EQ(status, 202) << sub.dump();
+  const std::string id = sub["id"];
+  EXPECT_EQ(sub["total"], 6);
+  // Progress over SSE, up to the end.
+  SseReader reader(s, "/api/sweeps/" + id + "/events");
+  SseReader::Event ev;
+  ASSERT_TRUE(reader.wait_for([](const json& e) { return e["status"] == "done"; }, 20000ms, &ev));
+  EXPECT_EQ(ev.data["done"], 6);
+  const json result = get_json(s, "/api/sweeps/" + id);
+  ASSERT_EQ(result["rows"].size(), 6u);
+  // Row by row what the library gives for the same grid (first axis outermost).
+  Params base;
+  base.duration = 2;
+  const double chis[] = {0.001, std::exp(std::log(0.001) + (std::log(0.05) - std::log(0.001)) * 0.5), 0.05};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 2; ++j) {
+      Params p = base;
+      find_param("chi")->set(p, chis[i]);
+      p.epsilon = j == 0 ? 0.01 : 0.02;
+      const double values[] = {chis[i], p.epsilon};
+      EXPECT_EQ(result["rows"][2 * i + j], io::sweep_row(values, run(p), nullptr)) << i << "," << j;
+    }
+  }
+  EXPECT_EQ(result["columns"][0], "chi");
+  EXPECT_EQ(result["columns"][1], "epsilon");
+  EXPECT_EQ(result["columns"][2], "steps");
+  auto csv = s.client().Get("/api/sweeps/" + id + "?format=csv");
+  ASSERT_TRUE(csv);
+  EXPECT_EQ(std::count(csv->body.begin(), csv->body.end(), '\n'), 7);
+}
+
+TEST(BatchTest, SweepLimitsAndBadAxesAreRefused) {
+  ServerOptions o = test_options();
+  o.batch.workers = 1;
+  o.batch.max_jobs = 2;
+  o.batch.max_jobs_per_client = 1;
+  o.batch.max_runs_per_job = 500;
+  TestServer s(o);
+  const std::pair<const char*, const char*> bad[] = {
+      {R"({})", "axes"},
+      {R"({"axes": []})", "axes"},
+      {R"({"axes": [{"key": "chi", "start": 0, "stop": 1}]})", "axes"},
+      {R"({"axes": [{"key": "scenario", "start": 0, "stop": 1, "count": 2}]})", "axes"},
+      {R"({"axes": [{"key": "chi", "start": 0, "stop": 0.05, "count": 4, "spacing": "log"}]})", "axes"},
+      {R"({"axes": [{"key": "chi", "start": 0, "stop": 0.05, "count": 0}]})", "axes"},
+      {R"({"axes": [{"key": "chi", "start": 0, "stop": 0.05, "count": 501}]})", "axes"},
+      {R"({"axes": [{"key": "chi", "start": 0, "stop": 0.05, "count": 30}, {"key": "c1", "start": 1, "stop": 2, "count": 30}]})", "axes"},
+      {R"({"axes": [{"key": "chi", "start": 0, "stop": 5, "count": 3}]})", "chi"},
+      {R"({"axes": [{"key": "chi", "start": 0, "stop": 0.05, "count": 3}, {"key": "chi", "start": 0, "stop": 1, "count": 2}]})", "axes"},
+      {R"({"axes": [{"key": "chi", "start": 0, "stop": 0.05, "count": 3, "step": 1}]})", "axes"}};
+  for (const auto& [body, key] : bad) {
+    int status = 0;
+    const json e = post_json(s, "/api/sweeps", body, &status);
+    EXPECT_EQ(status, 400) << body << " " << e.dump();
+    EXPECT_EQ(e["key"], key) << body << " " << e.dump();
+  }
+  EXPECT_EQ(s.server().batch().active_jobs(), 0u);
+  // A long job; the same client's second is refused (429), and cancel stops the first.
+  const std::string long_job = R"({"axes": [{"key": "chi", "start": 0, "stop": 0.05, "count": 400}]})";
+  int status = 0;
+  const json a = post_json(s, "/api/sweeps", long_job, &status);
+  ASSERT_EQ(status, 202);
+  post_json(s, "/api/sweeps", long_job, &status);
+  EXPECT_EQ(status, 429);
+  const std::string path = "/api/sweeps/" + a["id"].get<std::string>();
+  auto r = s.client().Delete(path);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 401);
+  r = s.client().Delete(path, bearer("0123"));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 403);
+  r = s.client().Delete(path, bearer(a["token"]));
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200);
+  EXPECT_EQ(json::parse(r->body)["status"], "cancelled");
+  const long long done = get_json(s, path)["done"];
+  EXPECT_LT(done, 400);
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(get_json(s, path)["done"], done);  // nothing runs after the cancel
+  EXPECT_EQ(get_json(s, path)["status"], "cancelled");
+  EXPECT_EQ(s.server().batch().active_jobs(), 0u);
+  int missing = 0;
+  get_json(s, "/api/sweeps/0123abcd", &missing);
+  EXPECT_EQ(missing, 404);
+}
+
+TEST(BatchTest, TheServerWideJobLimitAnswers503) {
+  ServerOptions o = test_options();
+  o.batch.workers = 1;
+  o.batch.max_jobs = 1;
+  o.batch.max_jobs_per_client = 5;
+  TestServer s(o);
+  const std::string long_job = R"({"axes": [{"key": "chi", "start": 0, "stop": 0.05, "count": 400}]})";
+  int status = 0;
+  const json a = post_json(s, "/api/sweeps", long_job, &status);
+  ASSERT_EQ(status, 202);
+  const json e = post_json(s, "/api/sweeps", long_job, &status);
+  EXPECT_EQ(status, 503);
+  EXPECT_FALSE(e["error"].get<std::string>().empty());
+  auto r = s.client().Delete("/api/sweeps/" + a["id"].get<std::string>(), bearer(a["token"]));
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
 }
 
 }  // namespace
