@@ -188,7 +188,7 @@ void HttpServer::Impl::routes() {
                          {"streams", streams.load()}, {"uptime_s", up}});
   });
 
-  http.Get("/api/schema", [schema = schema_json(options.defaults).dump()](const httplib::Request&,
+  http.Get("/api/schema", [schema = schema_json(options.defaults, options.batch).dump()](const httplib::Request&,
                                                                            httplib::Response& res) {
     res.set_content(schema, "application/json");
   });

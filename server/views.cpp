@@ -1,6 +1,7 @@
 #include "server/views.hpp"
 
 #include "io/io.hpp"
+#include "io/trajectory.hpp"
 #include "render/scene.hpp"
 #include "scene/scene_builder.hpp"
 #include "server/stream_limits.hpp"
@@ -116,7 +117,7 @@ json sweep_json(const SweepJobView& v) {
           {"columns", v.columns}, {"axes", v.axes},                     {"rows_from", v.rows_from}, {"rows", v.rows}};
 }
 
-json schema_json(const Params& defaults) {
+json schema_json(const Params& defaults, const BatchOptions& batch_limits) {
   json schema = io::schema_to_json(defaults);
   schema["columns"] = io::columns_to_json();
   for (json& c : schema["columns"]) {  // the comparison's name of each streamed column
@@ -140,6 +141,13 @@ json schema_json(const Params& defaults) {
                           {"fields", cmp_fields},
                           {"default_overrides", io::overrides_to_json(Overrides::unquantized())},
                           {"shared_keys", shared}};
+  // The paper's setting (the table's own defaults, whatever this server's are)
+  // and what batch requests may ask for.
+  schema["paper"] = io::params_to_json(Params{});
+  schema["batch"] = {{"points_default", io::kDefaultTrajectoryPoints},
+                     {"points_max", io::kMaxTrajectoryPoints},
+                     {"sweep_runs_max", batch_limits.max_runs_per_job},
+                     {"sweep_jobs_per_client", batch_limits.max_jobs_per_client}};
   schema["ship"] = {{"picture", io::picture_to_json()},
                     {"rudder_limit_default", render::kDefaultRudderLimitDeg},
                     {"trail_spacing_s", scene::kTrailSpacing_s},

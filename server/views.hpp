@@ -28,8 +28,9 @@ json stream_event_json(const std::string& id, const std::string& label, const St
 json sweep_json(const SweepJobView& v);
 
 // GET /api/schema: the parameter table (with the server's defaults), the
-// sample columns, the time-scale range, the stream caps, and what the ship
+// sample columns, the time-scale range, the stream caps, the comparison's
+// columns, the paper's setting and the batch limits, and what the ship
 // picture needs (its shapes, the default rudder range, the trail).
-json schema_json(const Params& defaults);
+json schema_json(const Params& defaults, const BatchOptions& batch_limits = {});
 
 }  // namespace usv::server

@@ -63,6 +63,8 @@ inline double tau_gap_bound(const Sample& s, const Params& p) { return lemma3_rh
 // Lemma 3: |xbar2(8) - xbar2(15)| and its bound c1 chi_psi / 2 (eqs. 35-36).
 inline double xbar2_gap(const Sample& s, const Params&) { return std::fabs(s.xbar2_bar - s.xbar2); }
 inline double xbar2_gap_bound(const Sample&, const Params& p) { return p.c1 * p.chi_psi / 2; }
+// The tracking error psi - x1d (the paper's figures draw it).
+inline double heading_error(const Sample& s, const Params&) { return s.psi - s.psi_d; }
 
 // One recorded column of a Sample: a member, or a quantity derived from the
 // sample and the parameters. `streamed` columns also go to the live stream
@@ -128,6 +130,7 @@ inline constexpr std::array kSampleColumns = {
                  xbar2_gap},
     SampleColumn{"xbar2_gap_bound", "deg/s", "c₁χψ/2", "Lemma 3: its bound c1 chi_psi / 2 (eqs. 35-36)", nullptr,
                  kStreamed, xbar2_gap_bound},
+    SampleColumn{"heading_error", "deg", "ψ − ψd", "tracking error psi - x1d", nullptr, kCsvOnly, heading_error},
 };
 
 // The streamed columns, in table order.

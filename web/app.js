@@ -1,7 +1,8 @@
 // USV Heading Lab dashboard: one session per page (or a followed one,
 // read-only), a Server-Sent Events stream, controls built from /api/schema.
 import { drawShip } from './ship.js';
-import { CMP, Plots, SampleBuffer } from './plots.js';
+import { Plots, SampleBuffer } from './plots.js';
+import { initBatchViews } from './batch.js';
 
 const $ = (id) => document.getElementById(id);
 const MAIN_KEYS = ['chi', 'c1', 'c2', 'varsigma', 'epsilon'];
@@ -663,6 +664,8 @@ async function main() {
   wireComparison();
   state.plots = new Plots(window.uPlot, schema.columns);
   state.plots.onShown = () => { state.dirty = true; };
+  state.paperParams = schema.paper;
+  initBatchViews({ api, state, uPlot: window.uPlot, patch, setComparison });
   $('lemmas-box').addEventListener('toggle', () => { state.plots.resize(); state.dirty = true; });
   const follow = new URLSearchParams(location.search).get('session');
   if (follow) {

@@ -13,7 +13,7 @@ check "help lists every key" "grep -q -- '--exec_delta' $tmp/help && grep -q -- 
 "$sim" --duration 2 --csv "$tmp/a.csv" --summary "$tmp/a.json"
 check "run exits 0" "[ $? -eq 0 ]"
 check "csv has header + 2001 rows" "[ \$(wc -l <$tmp/a.csv) -eq 2002 ]"
-check "csv header names the columns" "head -1 $tmp/a.csv | grep -q '^t,psi,r,psi_d,r_d,q_psi,q_r,.*tau,q_tau,.*tau_bar,sigma_hat_bar,omega,f,tau_observer,tau_filter,tau_damping,eso_error_norm,tau_gap,tau_gap_bound,xbar2_gap,xbar2_gap_bound$'"
+check "csv header names the columns" "head -1 $tmp/a.csv | grep -q '^t,psi,r,psi_d,r_d,q_psi,q_r,.*tau,q_tau,.*tau_bar,sigma_hat_bar,omega,f,tau_observer,tau_filter,tau_damping,eso_error_norm,tau_gap,tau_gap_bound,xbar2_gap,xbar2_gap_bound,heading_error$'"
 check "csv first row is t=0, psi0=5, r0=2" "sed -n 2p $tmp/a.csv | grep -q '^0,5,2,'"
 check "summary names steps" "grep -q '\"steps\": 2000' $tmp/a.json"
 check "summary has diverged false" "grep -q '\"diverged\": false' $tmp/a.json"
@@ -65,7 +65,7 @@ check "sweep out of range exits 2, prints nothing" "[ $? -eq 2 ] && [ ! -s $tmp/
 check "compare exits 0" "[ $? -eq 0 ]"
 "$sim" --duration 3 --chi 0 --epsilon 0.02 --csv "$tmp/alone.csv" --summary "$tmp/alone.json"
 n=$(head -1 "$tmp/alone.csv" | tr ',' '\n' | wc -l)
-check "compare csv: main columns then cmp_ columns" "head -1 $tmp/cmp.csv | grep -q '^t,psi,.*,xbar2_gap_bound,cmp_t,cmp_psi,.*,cmp_xbar2_gap_bound$'"
+check "compare csv: main columns then cmp_ columns" "head -1 $tmp/cmp.csv | grep -q '^t,psi,.*,heading_error,cmp_t,cmp_psi,.*,cmp_heading_error$'"
 check "compare csv: the main columns are the run alone" "\"$sim\" --duration 3 --csv - | cmp -s - <(cut -d, -f1-$n $tmp/cmp.csv)"
 check "compare csv: the cmp_ columns are the combined run alone" "tail -n +2 $tmp/cmp.csv | cut -d, -f$((n + 1))- | cmp -s - <(tail -n +2 $tmp/alone.csv)"
 check "compare summary: its overrides and metrics" "node -e \"const fs=require('fs'); const c=JSON.parse(fs.readFileSync('$tmp/cmp.json')), a=JSON.parse(fs.readFileSync('$tmp/alone.json')); process.exit(JSON.stringify(c.compare.overrides)==='{\\\"chi\\\":0,\\\"epsilon\\\":0.02}' && c.compare.executions_q_tau===a.executions_q_tau && c.compare.rms_heading_error===a.rms_heading_error && c.executions_q_tau!==a.executions_q_tau ? 0 : 1)\""

@@ -452,6 +452,98 @@ describe('dashboard', () => {
     await owner.close();
   });
 
+  it('reproduces scenario 1: the figures are drawn and the table is the API\'s numbers', async () => {
+    const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 1400 });
+    await page.click('#paper-1');
+    await page.waitForFunction(() => window.__usv.paper.summaries, null, { timeout: 20000 });
+    assert.ok(await page.isVisible('#paper-figures'));
+    const points = await page.evaluate(() => Object.fromEntries(Object.entries(window.__usv.paper.charts).map(([k, c]) => [k, c.data[0].length])));
+    for (const [name, n] of Object.entries(points)) assert.ok(n > 1000, `figure ${name} is drawn (${n} points)`);
+    const table = await page.evaluate(() => [...document.querySelectorAll('#paper-rows tr')].map((tr) => ({
+      id: tr.dataset.case, cells: [...tr.querySelectorAll('td')].map((td) => td.textContent) })));
+    assert.deepEqual(table.map((r) => r.id), ['a', 'b', 'c', 'd']);
+    const schema = await (await fetch(`${base}/api/schema`)).json();
+    const steps = { a: [0, 0, 0], b: [0.002, 0.002, 0.002], c: [0, 0, 0.002], d: [0.002, 0.002, 0] };
+    for (const row of table) {
+      const [chi_psi, chi_r, chi_tau] = steps[row.id];
+      const r = await fetch(`${base}/api/runs`, { method: 'POST', body: JSON.stringify({ ...schema.paper, scenario: 'paper-1', chi_psi, chi_r, chi_tau, points: 2, columns: ['psi'] }) });
+      const { summary } = await r.json();
+      const num = (t) => Number(t.replaceAll(',', ''));
+      assert.equal(num(row.cells[0]), summary.executions_tau, `${row.id}: executions of tau`);
+      assert.equal(num(row.cells[1]), summary.executions_q_tau, `${row.id}: executions of Q(tau)`);
+      assert.equal(num(row.cells[2]), summary.messages_q_tau, `${row.id}: Q(tau) changes`);
+      assert.ok(Math.abs(num(row.cells[3]) - summary.rms_heading_error) <= 5e-4 * summary.rms_heading_error, `${row.id}: RMS error`);
+    }
+    // The batch run's summary is usv-sim's, exactly.
+    const simBin = path.join(path.dirname(snapshotBin), 'usv-sim');
+    const cli = JSON.parse(execFileSync(simBin, ['--scenario', 'paper-1', '--chi', '0.002', '--summary', '-']).toString());
+    const viaApi = await (await fetch(`${base}/api/runs`, { method: 'POST', body: JSON.stringify({ ...schema.paper, scenario: 'paper-1', points: 2 }) })).json();
+    assert.deepEqual(viaApi.summary, cli);
+    assert.equal(table[0].cells[4], '11,854');  // the paper's printed counts, beside the measured ones
+    assert.equal(table[1].cells[4], '1,463');
+    // A figure's data downloads as CSV.
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#paper-figures [data-csv="heading"]')]);
+    const csv = (await (await dl.createReadStream()).toArray()).join('');
+    assert.match(csv, /^t,psi,psi_d\n0,[-0-9.e]+,0\n/);  // min and max per bucket, from t = 0
+    assert.equal(csv.trim().split('\n').length, 2001);      // 2000 points and the header
+    assert.deepEqual(errors, []);
+    await page.close();
+  });
+
+  it('a small sweep draws its points; a click loads one into the live run, shift-click into the comparison', async () => {
+    const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 1400 });
+    await page.fill('#sw-count', '8');
+    await page.selectOption('#sw-x', 'executions_q_tau');
+    await page.click('#sw-run');
+    await page.waitForFunction(() => window.__usv.sweep.status === 'done' && window.__usv.sweep.chart, null, { timeout: 30000 });
+    const sweep = await page.evaluate(() => ({ id: window.__usv.sweep.id, order: window.__usv.sweep.order, rows: window.__usv.sweep.rows.length }));
+    assert.equal(sweep.rows, 8);
+    assert.ok(sweep.order.filter((i) => i >= 0).length >= 7, 'the runs are on the plot');
+    const api = await (await fetch(`${base}/api/sweeps/${sweep.id}`)).json();
+    assert.equal(api.status, 'done');
+    assert.equal(api.rows.length, 8);
+    // Where a run is drawn, in page pixels.
+    const at = (n) => page.evaluate((k) => {
+      const s = window.__usv.sweep, u = s.chart, idx = s.order.indexOf(k), r = u.over.getBoundingClientRect();
+      return { x: r.left + u.valToPos(u.data[0][idx], 'x'), y: r.top + u.valToPos(u.data[1][idx], 'y'), chi: s.rows[k][0] };
+    }, n);
+    const target = await at(5);
+    await page.mouse.move(target.x, target.y);
+    await page.mouse.click(target.x, target.y);
+    await page.waitForFunction((chi) => window.__usv.params.chi === chi, target.chi, { timeout: 5000 });
+    assert.equal((await getSession(await page.evaluate(() => window.__usv.id))).params.chi, target.chi);
+    const other = await at(2);
+    await page.mouse.move(other.x, other.y);
+    await page.keyboard.down('Shift');
+    await page.mouse.click(other.x, other.y);
+    await page.keyboard.up('Shift');
+    await page.waitForFunction((chi) => window.__usv.comparison && window.__usv.comparison.overrides.chi === chi, other.chi, { timeout: 5000 });
+    assert.equal(await page.evaluate(() => window.__usv.params.chi), target.chi, 'the live run keeps its setting');
+    await page.screenshot({ path: path.join(artifacts, 'dashboard-tradeoff.png'), fullPage: true });
+    assert.deepEqual(errors, []);
+    await page.close();
+  });
+
+  it('a cancelled sweep stops', async () => {
+    const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 1400 });
+    await page.fill('#sw-count', '3000');
+    await page.click('#sw-run');
+    await page.waitForFunction(() => window.__usv.sweep.done > 0, null, { timeout: 20000 });
+    await page.click('#sw-cancel');
+    await page.waitForFunction(() => window.__usv.sweep.status === 'cancelled', null, { timeout: 5000 });
+    const id = await page.evaluate(() => window.__usv.sweep.id);
+    const first = await (await fetch(`${base}/api/sweeps/${id}`)).json();
+    assert.equal(first.status, 'cancelled');
+    assert.ok(first.done < 3000);
+    await sleep(600);
+    const later = await (await fetch(`${base}/api/sweeps/${id}`)).json();
+    assert.equal(later.done, first.done, 'no run finishes after the cancel');
+    assert.match(await page.textContent('#sw-status'), /cancelled/);
+    assert.ok(!(await page.isDisabled('#sw-run')));
+    assert.deepEqual(errors, []);
+    await page.close();
+  });
+
   it('reconnects by itself after a server restart and says so meanwhile', async () => {
     const { page } = await openPage(`${base}/`);
     const oldId = await page.evaluate(() => window.__usv.id);
