@@ -9,7 +9,9 @@
 // Every loop is bounded in count and time; all traffic stays on 127.0.0.1.
 //
 // With --compare, every session of the load phase holds a comparison lane
-// (the default, chi = 0): two loops stepped and streamed a session.
+// (the default, chi = 0): two loops stepped and streamed a session. With
+// --sweep-runs N, a batch sweep of N runs (chi from 0 to 0.05, 100 s each)
+// is submitted as the load window opens, and its progress is reported.
 //
 //   build/bin/usv-load --server build/bin/usv-server --clients 200 --seconds 20 --churn 1000
 #include <signal.h>
@@ -102,6 +104,7 @@ struct Options {
   int frame_requests = 30;  // per frame client
   bool check = false;  // test mode: exit 1 unless the run behaved (no timing asserts)
   bool compare = false;  // the load phase's sessions each hold a comparison
+  int sweep_runs = 0;     // a batch sweep of this many runs during the load window
 };
 
 struct Server {
@@ -341,6 +344,17 @@ int run(const Options& o) {
   if (connected != o.clients) ok = false;
   // Measure a steady window: forget what came before it.
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  std::string sweep_id;
+  if (o.sweep_runs > 0) {
+    const json body = {{"axes", json::array({{{"key", "chi"}, {"start", 0}, {"stop", 0.05}, {"count", o.sweep_runs}}})}};
+    auto r = control.Post("/api/sweeps", body.dump(), "application/json");
+    if (r && r->status == 202) {
+      sweep_id = json::parse(r->body)["id"];
+    } else {
+      std::printf("sweep: refused (%s)\n", r ? r->body.c_str() : "no answer");
+      ok = false;
+    }
+  }
   const ProcStats start = proc_stats(srv.pid);
   const auto window_start = Clock::now();
 
@@ -381,6 +395,15 @@ int run(const Options& o) {
   while (ms_since(window_start) < o.seconds * 1000) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   health.join();
   const double window_s = ms_since(window_start) / 1000;
+  if (!sweep_id.empty()) {
+    auto r = control.Get("/api/sweeps/" + sweep_id);
+    if (r && r->status == 200) {
+      const json j = json::parse(r->body);
+      std::printf("sweep: %lld of %d runs done in the %.1f s window (%s)\n", j["done"].get<long long>(), o.sweep_runs,
+                  window_s, j["status"].get<std::string>().c_str());
+      if (j["done"].get<long long>() == 0) ok = false;
+    }
+  }
   const ProcStats end = proc_stats(srv.pid);
 
   std::vector<double> gaps, probe_lat, rtf;
@@ -462,11 +485,12 @@ int main(int argc, char** argv) {
       else if (a == "--frame-requests") o.frame_requests = static_cast<int>(value(1, 10000));
       else if (a == "--check") o.check = true;
       else if (a == "--compare") o.compare = true;
+      else if (a == "--sweep-runs") o.sweep_runs = static_cast<int>(value(0, 100000));
       else throw std::invalid_argument("unknown flag " + a);
     } catch (const std::exception& e) {
       std::cerr << "usv-load: " << e.what()
                 << "\nusage: usv-load [--server PATH] [--clients N] [--seconds S] [--churn N] [--probes N]\n"
-                   "                [--frame-clients N] [--frame-requests N] [--compare] [--check]\n";
+                   "                [--frame-clients N] [--frame-requests N] [--compare] [--sweep-runs N] [--check]\n";
       return 2;
     }
   }

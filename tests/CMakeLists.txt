@@ -31,7 +31,7 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
 # connects, sessions keep real time, SIGTERM exits cleanly); its timing figures
 # are printed for the record, not asserted (docs/BENCHMARKS.md has the full run).
 add_test(NAME load.short COMMAND usv-load --server $<TARGET_FILE:usv-server>
-         --clients 20 --seconds 3 --churn 200 --probes 10 --check)
+         --clients 20 --seconds 3 --churn 200 --probes 10 --sweep-runs 64 --check)
 set_tests_properties(load.short PROPERTIES LABELS load TIMEOUT 120)
 
 # render tests link only the render library and GoogleTest.
