@@ -105,7 +105,7 @@ int BatchRunner::cancel(const std::string& id, const std::string& token) {
   auto it = jobs_.find(id);
   if (it == jobs_.end()) return 404;
   Job& job = *it->second;
-  if (token != job.token) return 403;
+  if (!same_token(token, job.token)) return 403;
   if (job.active()) {
     job.status = JobStatus::kCancelled;
     job.cancelled = true;

@@ -55,13 +55,14 @@ Session::Session(std::string id, std::string token, std::string label, const Par
   reanchor(now);
 }
 
-bool Session::token_matches(const std::string& token) const {
-  // Constant-time comparison: the time taken says nothing about the token.
-  if (token.size() != token_.size()) return false;
+bool same_token(const std::string& a, const std::string& b) {
+  if (a.size() != b.size()) return false;
   unsigned diff = 0;
-  for (std::size_t i = 0; i < token.size(); ++i) diff |= static_cast<unsigned>(token[i] ^ token_[i]);
+  for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned>(a[i] ^ b[i]);
   return diff == 0;
 }
+
+bool Session::token_matches(const std::string& token) const { return same_token(token, token_); }
 
 void Session::reanchor(Clock::time_point now) {
   anchor_wall_ = now;

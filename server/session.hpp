@@ -179,5 +179,7 @@ class Session {
 
 // 128 random bits or more, hex-encoded, from the OS's generator.
 std::string random_hex(std::size_t bytes);
+// Compares two tokens in a time that says nothing about where they differ.
+bool same_token(const std::string& a, const std::string& b);
 
 }  // namespace usv::server

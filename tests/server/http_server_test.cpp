@@ -825,6 +825,21 @@ TEST(BatchTest, ASweepEndsWithTheRowsOfTheCliSweep) {
   EXPECT_EQ(std::count(csv->body.begin(), csv->body.end(), '\n'), 7);
 }
 
+TEST(BatchTest, ARunThatDivergesIsARowThatSaysSo) {
+  TestServer s;
+  int status = 0;
+  const json sub = post_json(s, "/api/sweeps", R"({"dt": 0.005, "duration": 5, "axes": [{"key": "epsilon", "start": 0.005, "stop": 0.05, "count": 2}]})", &status);
+  ASSERT_EQ(status, 202) << sub.dump();
+  SseReader reader(s, "/api/sweeps/" + sub["id"].get<std::string>() + "/events");
+  ASSERT_TRUE(reader.wait_for([](const json& e) { return e["status"] == "done"; }, 20000ms));
+  const json r = get_json(s, "/api/sweeps/" + sub["id"].get<std::string>());
+  const auto col = [&](const char* name) { return std::find(r["columns"].begin(), r["columns"].end(), name) - r["columns"].begin(); };
+  EXPECT_EQ(r["rows"][0][col("diverged")], true);  // epsilon = dt: the observer's RK4 blows up
+  EXPECT_FALSE(r["rows"][0][col("reason")].get<std::string>().empty());
+  EXPECT_EQ(r["rows"][1][col("diverged")], false);
+  EXPECT_EQ(r["rows"][1][col("steps")], 1000);
+}
+
 TEST(BatchTest, SweepLimitsAndBadAxesAreRefused) {
   ServerOptions o = test_options();
   o.batch.workers = 1;
