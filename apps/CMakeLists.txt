@@ -13,4 +13,5 @@ target_link_libraries(usv-snapshot PRIVATE usv_cli usv_scene usv_render usv_opti
 add_executable(usv-server usv_server_main.cpp)
 target_link_libraries(usv-server PRIVATE usv_cli usv_server usv_render_service usv_scene usv_options)
 # The dashboard's folder when --web is not given: the checkout's web/.
-target_compile_definitions(usv-server PRIVATE USV_DEFAULT_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
+target_compile_definitions(usv-server PRIVATE USV_DEFAULT_WEB_DIR="${PROJECT_SOURCE_DIR}/web"
+                           USV_DEFAULT_LESSONS_DIR="${PROJECT_SOURCE_DIR}/lessons")

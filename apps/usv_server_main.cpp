@@ -16,17 +16,18 @@ namespace {
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 6> kFlags = {{
+constexpr std::array<cli::Flag, 7> kFlags = {{
     {"host", "ADDR", "address to listen on (default 127.0.0.1)"},
     {"port", "N", "0..65535, 0 for any free port (default 8080)"},
     {"web", "DIR", "the dashboard's folder (default " USV_DEFAULT_WEB_DIR ")"},
+    {"lessons", "DIR", "the lessons' experiment files (default " USV_DEFAULT_LESSONS_DIR ")"},
     {"max-sessions", "N", "1..10000 (default 256)"},
     {"max-streams", "N", "1..4000 (default 256)"},
     {"idle-timeout", "S", "seconds before an unused session is reclaimed, 1..86400 (default 300)"},
 }};
 
 void print_help() {
-  std::cout << "usage: usv-server [--host 127.0.0.1] [--port 8080] [--web DIR] [--max-sessions N]\n"
+  std::cout << "usage: usv-server [--host 127.0.0.1] [--port 8080] [--web DIR] [--lessons DIR] [--max-sessions N]\n"
                "                  [--max-streams N] [--idle-timeout S] [--<key> <value> ...] [--config FILE.json]\n\n"
                "Serves the dashboard and the API under /api; runs until SIGINT/SIGTERM.\n"
             << cli::flags_help(kFlags)
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
   }
   usv::server::ServerOptions options;
   options.web_dir = USV_DEFAULT_WEB_DIR;
+  options.lessons_dir = USV_DEFAULT_LESSONS_DIR;
   options.defaults = args.params;
   std::vector<usv::ParamError> errors = args.errors;
   for (const auto& [name, value] : args.other) {
@@ -56,6 +58,8 @@ int main(int argc, char** argv) {
     };
     if (name == "host") {
       options.host = value;
+    } else if (name == "lessons") {
+      options.lessons_dir = value;
     } else if (name == "web") {
       options.web_dir = value;
     } else if (name == "port" && whole(0, 65535)) {

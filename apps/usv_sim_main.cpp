@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "apps/cli.hpp"
+#include "io/experiment.hpp"
 #include "io/io.hpp"
 #include "sim/sweep.hpp"
 
@@ -23,7 +24,10 @@ namespace io = usv::io;
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 6> kFlags = {{
+constexpr std::array<cli::Flag, 7> kFlags = {{
+    {"experiment", "FILE", "replay an experiment file (docs/EXPERIMENTS.md): its parameters, then\n"
+                           "its timeline at the samples it records, to its end; --csv and --summary\n"
+                           "as for a run (rows of every run of it, t restarting at each reset)"},
     {"csv", "FILE|-", "one row per recorded sample (row k: t_k = k dt)"},
     {"compare", "K=V[,K=V...]",
      "run a comparison loop beside the main one: these keys changed, every other\n"
@@ -153,11 +157,13 @@ int main(int argc, char** argv) {
   std::string csv_path, summary_path;
   std::vector<std::string> sweep_texts;
   std::optional<usv::Overrides> compare;
+  std::string experiment_path;
   long long every = 1, threads = std::max(1u, std::thread::hardware_concurrency());
   for (const auto& [name, value] : args.other) {
     if (name == "csv") csv_path = value;
     if (name == "summary") summary_path = value;
     if (name == "sweep") sweep_texts.push_back(value);
+    if (name == "experiment") experiment_path = value;
     if (name == "compare") {
       compare.emplace();
       cli::parse_overrides(name, value, *compare, args.errors);
@@ -190,6 +196,18 @@ int main(int argc, char** argv) {
   if (compare && args.errors.empty() && sweep_texts.empty()) {
     for (auto& e : usv::validate_comparison(args.params, *compare)) args.errors.push_back(e);
   }
+  usv::Experiment experiment;
+  if (!experiment_path.empty() && args.errors.empty()) {
+    if (!axes.empty() || compare) args.errors.push_back({"experiment", "--experiment replays a file: drop --sweep and --compare"});
+    if (args.params != Params{}) {
+      args.errors.push_back({"experiment", "--experiment starts from the file's parameters: give them there, not as flags"});
+    }
+    if (io::json j; cli::read_json_file("experiment", experiment_path, j, args.errors)) {
+      for (auto& e : io::experiment_from_json(j, experiment)) {
+        args.errors.push_back({e.key, "--experiment " + experiment_path + ": " + e.message});
+      }
+    }
+  }
   if (!args.errors.empty()) return fail_usage(args.errors);
   if (!axes.empty()) return run_sweep(args.params, axes, compare, static_cast<unsigned>(threads));
 
@@ -217,7 +235,29 @@ int main(int argc, char** argv) {
   const bool rows = !csv_path.empty();
   usv::RunResult result;
   std::optional<usv::RunResult> compared;
-  if (compare) {
+  Params summary_params = args.params;
+  int segments = 0;
+  if (!experiment_path.empty()) {
+    // The CSV has comparison columns when the experiment ever holds a comparison.
+    bool any_cmp = experiment.compare.has_value();
+    for (const auto& e : experiment.events) any_cmp = any_cmp || e.kind == usv::EventKind::kCompareSet;
+    if (rows) buffer = io::csv_header(any_cmp);
+    long long n = 0;
+    const usv::ReplayResult r = usv::replay(experiment, [&](const usv::Sample& s, const usv::Sample* c, int, const Params& p,
+                                                             const Params* cp) {
+      summary_params = p;
+      if (!rows || n++ % every != 0) return;
+      if (any_cmp) {
+        io::append_csv_row(buffer, s, p, c, cp != nullptr ? *cp : p);
+      } else {
+        io::append_csv_row(buffer, s, p);
+      }
+      flush_if_large();
+    });
+    result = r.main;
+    compared = r.comparison;
+    segments = r.segments;
+  } else if (compare) {
     const Params cmp_params = compare->apply(args.params);
     const usv::ComparedResult r =
         usv::run(args.params, *compare, [&](const usv::Sample& s, const usv::Sample* c) {
@@ -239,8 +279,9 @@ int main(int argc, char** argv) {
     csv.stream().flush();
   }
   if (!summary_path.empty()) {
-    io::json j = io::summary_to_json(args.params, result);
-    if (compared) j["compare"] = io::comparison_summary_to_json(args.params, *compare, *compared);
+    io::json j = io::summary_to_json(summary_params, result);
+    if (compared && compare) j["compare"] = io::comparison_summary_to_json(args.params, *compare, *compared);
+    if (segments > 0) j["runs"] = segments;  // an experiment: the runs of it (resets + 1); the rest is the last run's
     summary.stream() << j.dump(2) << "\n";
   }
   if (compared && compared->status == usv::RunStatus::kDiverged) {

@@ -5,7 +5,9 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 
+#include "io/experiment.hpp"
 #include "io/io.hpp"
 #include "io/trajectory.hpp"
 #include "sim/sweep.hpp"
@@ -147,6 +149,10 @@ struct HttpServer::Impl {
   bool batch_params(const json& body, std::span<const std::string_view> extra, Params& p,
                     std::optional<Overrides>& compare, httplib::Response& res);
 
+  // The lessons folder's experiments, by file name without .json, in name
+  // order (read at each request: a teacher may add one while it runs).
+  std::vector<std::pair<std::string, Experiment>> lessons() const;
+
   void routes();
   void batch_routes();
   void stream(const httplib::Request& req, httplib::Response& res);
@@ -170,6 +176,32 @@ bool HttpServer::Impl::batch_params(const json& body, std::span<const std::strin
     }
   }
   return true;
+}
+
+std::vector<std::pair<std::string, Experiment>> HttpServer::Impl::lessons() const {
+  std::vector<std::pair<std::string, Experiment>> out;
+  std::error_code ec;
+  if (options.lessons_dir.empty() || !std::filesystem::is_directory(options.lessons_dir, ec)) return out;
+  for (const auto& entry : std::filesystem::directory_iterator(options.lessons_dir, ec)) {
+    if (entry.path().extension() != ".json") continue;
+    std::ifstream in(entry.path());
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    io::ParsedJson parsed = io::parse_json_object(text);
+    Experiment x;
+    if (!parsed.error.empty() || !io::experiment_from_json(parsed.value, x).empty()) continue;  // tests check every lesson loads
+    out.emplace_back(entry.path().stem().string(), std::move(x));
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return out;
+}
+
+// A time scale of an experiment outside what a live session accepts.
+std::optional<std::string> time_scale_problem(const Experiment& x) {
+  auto bad = [](double v) { return !(v >= kMinTimeScale && v <= kMaxTimeScale); };
+  bool any = bad(x.time_scale);
+  for (const ExperimentEvent& e : x.events) any = any || (e.kind == EventKind::kTimeScale && bad(e.time_scale));
+  if (!any) return std::nullopt;
+  return "An experiment's time scales must be from " + format_number(kMinTimeScale) + " to " + format_number(kMaxTimeScale) + ".";
 }
 
 // Every run of a batch request stays under the sample cap.
@@ -203,6 +235,22 @@ void HttpServer::Impl::routes() {
         return;
       }
       label = body["label"];
+    }
+    if (body.contains("experiment")) {  // a session that replays an experiment file
+      for (const auto& [key, value] : body.items()) {
+        if (key != "experiment" && key != "label") {
+          return send_error(res, 400, "With an experiment, give '" + key + "' inside it (its params), not beside it.", key);
+        }
+      }
+      Experiment x;
+      if (auto errors = io::experiment_from_json(body["experiment"], x); !errors.empty()) return send_param_errors(res, errors);
+      if (auto e = time_scale_problem(x)) return send_error(res, 400, *e, "time_scale");
+      auto s = manager.create(x, label, Clock::now());
+      if (!s) return send_error(res, 503, "The server already runs its maximum of " + std::to_string(options.max_sessions) + " sessions.");
+      json answer = detail_json(s->view());
+      answer["token"] = s->token();
+      answer["stream"] = "/api/sessions/" + s->id() + "/stream";
+      return send_json(res, 201, answer);
     }
     Params p = options.defaults;
     static constexpr std::string_view kExtra[] = {"label", "compare"};
@@ -241,6 +289,28 @@ void HttpServer::Impl::routes() {
       s->touch(Clock::now());
       send_json(res, 200, detail_json(s->view()));
     }
+  });
+
+  http.Get(R"(/api/sessions/([0-9a-f]+)/experiment)", [this](const httplib::Request& req, httplib::Response& res) {
+    auto s = session_or_404(req, res);
+    if (!s) return;
+    const auto x = s->experiment();
+    if (!x) return send_error(res, 409, "This session's timeline grew beyond " + std::to_string(Session::kMaxTimelineEvents) + " events and was not kept.");
+    res.set_header("Content-Disposition", "attachment; filename=\"usv-experiment-" + s->id() + ".json\"");
+    res.set_content(io::experiment_to_json(*x).dump(1), "application/json");
+  });
+
+  http.Get("/api/lessons", [this](const httplib::Request&, httplib::Response& res) {
+    json list = json::array();
+    for (const auto& [id, x] : lessons()) list.push_back({{"id", id}, {"title", x.title}, {"description", x.description}});
+    send_json(res, 200, {{"lessons", list}});
+  });
+
+  http.Get(R"(/api/lessons/([a-z0-9-]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    for (const auto& [id, x] : lessons()) {
+      if (id == req.matches[1]) return send_json(res, 200, io::experiment_to_json(x));
+    }
+    send_error(res, 404, "No lesson '" + std::string(req.matches[1]) + "'.");
   });
 
   http.Delete(R"(/api/sessions/([0-9a-f]+))", [this](const httplib::Request& req, httplib::Response& res) {

@@ -28,6 +28,7 @@ struct ServerOptions {
   std::string host = "127.0.0.1";
   int port = 8080;  // 0: any free port
   std::string web_dir;  // static files; empty: none
+  std::string lessons_dir;  // experiment files listed by GET /api/lessons; empty: none
   std::size_t max_sessions = 256;
   std::size_t max_streams = 256;
   std::size_t extra_workers = 16;  // workers beyond the stream cap, for other requests

@@ -46,13 +46,116 @@ Session::Session(std::string id, std::string token, std::string label, const Par
       token_(std::move(token)),
       label_(std::move(label)),
       created_(std::chrono::system_clock::now()),
-      requested_(params),
-      run_(std::make_unique<Lockstep>(params, comparison)),
+      state_(params, comparison),
       ring_(kRingCapacity),
       last_used_(now) {
   if (comparison) cmp_ring_ = SampleRing(kRingCapacity);
+  start_.params = params;
+  start_.compare = comparison;
   record_latest();
   reanchor(now);
+}
+
+Session::Session(std::string id, std::string token, std::string label, const Experiment& x, Clock::time_point now)
+    : Session(std::move(id), std::move(token), std::move(label), x.params, now, x.compare) {
+  std::lock_guard lock(m_);
+  start_.title = x.title;
+  start_.description = x.description;
+  start_.time_scale = time_scale_ = std::clamp(x.time_scale, kMinTimeScale, kMaxTimeScale);
+  script_ = x.events;
+  play_script_locked(now);
+}
+
+std::optional<Experiment> Session::experiment() const {
+  std::lock_guard lock(m_);
+  if (timeline_full_) return std::nullopt;
+  Experiment x = start_;
+  x.events = timeline_;
+  x.end_k = run_->main().sample().k;
+  return x;
+}
+
+bool Session::play_script_locked(Clock::time_point now) {
+  while (script_next_ < script_.size() && script_[script_next_].k == run_->main().sample().k) {
+    apply_event_locked(script_[script_next_++], now);
+    if (status_ == SessionStatus::kPaused) return false;
+  }
+  return true;
+}
+
+void Session::set_paused_locked(bool paused, Clock::time_point now) {
+  if (paused && status_ == SessionStatus::kRunning) status_ = SessionStatus::kPaused;
+  if (!paused && status_ == SessionStatus::kPaused) {
+    status_ = SessionStatus::kRunning;
+    reanchor(now);
+  }
+}
+
+void Session::apply_event_locked(ExperimentEvent e, Clock::time_point now) {
+  e.k = run_->main().sample().k;  // where it takes effect: between this sample and the next
+  switch (e.kind) {
+    case EventKind::kParams:
+      apply_sample_event(state_, e);
+      ++params_version_;
+      break;
+    case EventKind::kReset: {
+      const Simulation* cmp = run_->comparison();
+      const bool pending = requested_ != run_->main().params() ||
+                           (cmp != nullptr && run_->overrides()->apply(requested_) != cmp->params());
+      apply_sample_event(state_, e);
+      if (pending) ++params_version_;
+      ring_.clear();
+      cmp_ring_.clear();
+      record_latest();
+      status_ = SessionStatus::kRunning;
+      resyncs_ = 0;
+      reanchor(now);
+      break;
+    }
+    case EventKind::kCompareSet:
+      apply_sample_event(state_, e);
+      // Set mid-run, the comparison is the main loop up to here: so is its history.
+      if (run_->comparison_from_k() > 0) {
+        cmp_ring_ = ring_;
+      } else {
+        if (cmp_ring_.capacity() == 0) cmp_ring_ = SampleRing(kRingCapacity);
+        cmp_ring_.clear();
+        const Simulation& c = *run_->comparison();
+        cmp_ring_.push(0, stream_row(c.sample(), c.params()));
+      }
+      ++params_version_;
+      break;
+    case EventKind::kCompareChange:
+      apply_sample_event(state_, e);
+      ++params_version_;
+      break;
+    case EventKind::kCompareRemove:
+      apply_sample_event(state_, e);
+      cmp_ring_.clear();
+      ++params_version_;
+      break;
+    case EventKind::kSwap:
+      apply_sample_event(state_, e);
+      std::swap(ring_, cmp_ring_);
+      ++params_version_;
+      break;
+    case EventKind::kPause: set_paused_locked(true, now); break;
+    case EventKind::kResume: set_paused_locked(false, now); break;
+    case EventKind::kTimeScale:
+      time_scale_ = e.time_scale;
+      reanchor(now);
+      break;
+    case EventKind::kNote:
+      note_ = NoteView{notes_seen_++, e.k, e.title, e.text, e.pause};
+      if (e.pause) set_paused_locked(true, now);
+      break;
+  }
+  if (timeline_.size() < kMaxTimelineEvents) {
+    timeline_.push_back(std::move(e));
+  } else {
+    timeline_full_ = true;
+  }
+  changed();
 }
 
 bool same_token(const std::string& a, const std::string& b) {
@@ -105,12 +208,14 @@ void Session::advance(Clock::time_point now, long long max_steps) {
   // float rounding (1.0 / 0.001 = 999.99...) from holding it back a tick.
   const long long target_k = anchor_k_ + static_cast<long long>(elapsed_s * time_scale_ / dt + 1e-6);
   for (long long budget = std::min(target_k - run_->main().sample().k, max_steps); budget > 0; --budget) {
+    if (!play_script_locked(now)) return;  // the experiment paused here
     step_locked();
     if (status_ == SessionStatus::kDiverged) {
       changed();
       return;
     }
   }
+  if (!play_script_locked(now)) return;  // what is due at the newest sample shows at once
   lag_s_ = std::max(0.0, static_cast<double>(target_k - run_->main().sample().k) * dt / time_scale_);
   if (lag_s_ > kResyncLag_s) {  // fell behind: resync rather than burst
     ++resyncs_;
@@ -124,10 +229,16 @@ std::vector<ParamError> Session::patch_params(const std::function<std::vector<Pa
   std::vector<ParamError> errors = edit(next);
   if (errors.empty() && run_->has_comparison()) errors = validate_comparison(next, *run_->overrides());
   if (!errors.empty()) return errors;
-  requested_ = next;
-  run_->apply_live(requested_);  // between two steps: the pacer holds this lock while stepping
-  ++params_version_;
-  changed();
+  // Between two steps: the pacer holds this lock while stepping.
+  ExperimentEvent e;
+  e.kind = EventKind::kParams;
+  e.params = changed_values(requested_, next);
+  if (e.params.empty()) {  // nothing changes: an answer, and nothing to record
+    ++params_version_;
+    changed();
+    return {};
+  }
+  apply_event_locked(std::move(e), Clock::now());
   return {};
 }
 
@@ -137,66 +248,47 @@ ControlResult Session::control(Action action, std::optional<double> time_scale, 
     return {400, "time_scale must be a number from " + format_number(kMinTimeScale) + " to " + format_number(kMaxTimeScale) + ".",
             "time_scale"};
   }
+  auto event = [](EventKind kind) {
+    ExperimentEvent e;
+    e.kind = kind;
+    return e;
+  };
   if (time_scale) {
-    time_scale_ = *time_scale;
-    reanchor(now);
+    ExperimentEvent e = event(EventKind::kTimeScale);
+    e.time_scale = *time_scale;
+    apply_event_locked(std::move(e), now);
   }
   switch (action) {
     case Action::kNone: break;
     case Action::kPause:
-      if (status_ == SessionStatus::kRunning) status_ = SessionStatus::kPaused;
+      if (status_ == SessionStatus::kRunning) apply_event_locked(event(EventKind::kPause), now);
       break;
     case Action::kResume:
-      if (status_ == SessionStatus::kPaused) {
-        status_ = SessionStatus::kRunning;
-        reanchor(now);
-      }
+      if (status_ == SessionStatus::kPaused) apply_event_locked(event(EventKind::kResume), now);
       break;
-    case Action::kReset: {
-      const Simulation* cmp = run_->comparison();
-      const bool pending = requested_ != run_->main().params() ||
-                           (cmp != nullptr && run_->overrides()->apply(requested_) != cmp->params());
-      std::optional<Overrides> overrides;
-      if (run_->has_comparison()) overrides = *run_->overrides();
-      run_ = std::make_unique<Lockstep>(requested_, overrides);
-      if (pending) ++params_version_;
-      ring_.clear();
-      cmp_ring_.clear();
-      record_latest();
-      status_ = SessionStatus::kRunning;
-      resyncs_ = 0;
-      reanchor(now);
+    case Action::kReset:
+      script_next_ = script_.size();  // a reset by hand ends an experiment's replay: the session carries on
+      apply_event_locked(event(EventKind::kReset), now);
       break;
-    }
     case Action::kStep:
       if (status_ == SessionStatus::kDiverged) break;
-      status_ = SessionStatus::kPaused;
+      if (status_ == SessionStatus::kRunning) apply_event_locked(event(EventKind::kPause), now);
+      play_script_locked(now);  // what is due before this step
       step_locked();
+      play_script_locked(now);
       break;
   }
   changed();
   return {};
 }
 
-void Session::comparison_changed_locked() {
-  ++params_version_;
-  changed();
-}
-
 std::vector<ParamError> Session::set_comparison(const Overrides& o) {
   std::lock_guard lock(m_);
   if (auto errors = validate_comparison(requested_, o); !errors.empty()) return errors;
-  run_->set_comparison(o, requested_);
-  // Set mid-run, the comparison is the main loop up to here: so is its history.
-  if (run_->comparison_from_k() > 0) {
-    cmp_ring_ = ring_;
-  } else {
-    if (cmp_ring_.capacity() == 0) cmp_ring_ = SampleRing(kRingCapacity);
-    cmp_ring_.clear();
-    const Simulation& cmp = *run_->comparison();
-    cmp_ring_.push(0, stream_row(cmp.sample(), cmp.params()));
-  }
-  comparison_changed_locked();
+  ExperimentEvent e;
+  e.kind = EventKind::kCompareSet;
+  e.overrides = o;
+  apply_event_locked(std::move(e), Clock::now());
   return {};
 }
 
@@ -208,17 +300,19 @@ std::optional<std::vector<ParamError>> Session::edit_comparison(
   std::vector<ParamError> errors = edit(next);
   if (errors.empty()) errors = validate_comparison(requested_, next);
   if (!errors.empty()) return errors;
-  run_->change_comparison(next, requested_);
-  comparison_changed_locked();
+  ExperimentEvent e;
+  e.kind = EventKind::kCompareChange;
+  e.overrides = next;
+  apply_event_locked(std::move(e), Clock::now());
   return std::vector<ParamError>{};
 }
 
 bool Session::clear_comparison() {
   std::lock_guard lock(m_);
   if (!run_->has_comparison()) return false;
-  run_->clear_comparison();
-  cmp_ring_.clear();
-  comparison_changed_locked();
+  ExperimentEvent e;
+  e.kind = EventKind::kCompareRemove;
+  apply_event_locked(std::move(e), Clock::now());
   return true;
 }
 
@@ -229,9 +323,9 @@ ControlResult Session::swap_comparison() {
     return {409, "The comparison has diverged: reset the session, then swap.", ""};
   }
   if (status_ == SessionStatus::kDiverged) return {409, "The main loop has diverged: reset the session, then swap.", ""};
-  run_->swap(requested_);
-  std::swap(ring_, cmp_ring_);
-  comparison_changed_locked();
+  ExperimentEvent e;
+  e.kind = EventKind::kSwap;
+  apply_event_locked(std::move(e), Clock::now());
   return {};
 }
 
@@ -249,6 +343,8 @@ void Session::copy_status_locked(SessionStatusView& v) const {
     v.comparison = ComparisonStatus{*run_->overrides(), cmp->status(), cmp->divergence_reason(),
                                     run_->comparison_from_k(), cmp->metrics()};
   }
+  v.note = note_;
+  v.script_left = static_cast<long long>(script_.size() - script_next_);
 }
 
 SessionView Session::view() const {

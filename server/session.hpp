@@ -17,6 +17,7 @@
 
 #include "server/sample_ring.hpp"
 #include "sim/comparison.hpp"
+#include "sim/experiment.hpp"
 #include "sim/simulation.hpp"
 
 namespace usv::server {
@@ -42,6 +43,14 @@ struct ComparisonStatus {
   Metrics metrics;
 };
 
+// The latest annotation the run has reached (an experiment's note).
+struct NoteView {
+  long long index = -1;  // which note of the timeline; -1: none yet
+  long long k = 0;
+  std::string title, text;
+  bool pause = false;
+};
+
 // What every answer about a session starts from (a stream event, a detail),
 // copied under its lock.
 struct SessionStatusView {
@@ -54,6 +63,8 @@ struct SessionStatusView {
   double lag_s = 0;
   long long resyncs = 0;
   std::optional<ComparisonStatus> comparison;
+  NoteView note;
+  long long script_left = 0;  // events of the experiment it replays still to come
 };
 
 // A consistent copy of a session's state.
@@ -95,6 +106,15 @@ class Session {
  public:
   Session(std::string id, std::string token, std::string label, const Params& params, Clock::time_point now,
           const std::optional<Overrides>& comparison = std::nullopt);
+  // A session that replays `x` live (at its time scale, pausing where it
+  // says), then carries on as any other. Precondition: validated.
+  Session(std::string id, std::string token, std::string label, const Experiment& x, Clock::time_point now);
+
+  // The session as an experiment file's content: where it started, every
+  // accepted change with the sample it took effect at, and the sample it has
+  // reached now. nullopt once the timeline outgrew kMaxTimelineEvents.
+  std::optional<Experiment> experiment() const;
+  static constexpr std::size_t kMaxTimelineEvents = 100000;
 
   const std::string& id() const { return id_; }
   const std::string& label() const { return label_; }
@@ -154,15 +174,29 @@ class Session {
   void record_latest();
   void changed();  // bumps the change version and wakes the streams
   void step_locked();  // one sample of both loops; the status follows them
-  void comparison_changed_locked();
+  // Every change goes through here, the session's own and an experiment's:
+  // the event's effect on the loops (apply_sample_event) and on the rings,
+  // status and pacing, then recorded on the timeline at the current sample.
+  void apply_event_locked(ExperimentEvent e, Clock::time_point now);
+  // Applies the script's events due at the current sample; false if one paused the run.
+  bool play_script_locked(Clock::time_point now);
+  void set_paused_locked(bool paused, Clock::time_point now);
 
   const std::string id_, token_, label_;
   const std::chrono::system_clock::time_point created_;
 
   mutable std::mutex m_;
   mutable std::condition_variable cv_;
-  Params requested_;
-  std::unique_ptr<Lockstep> run_;  // the main loop and its comparison
+  RunState state_;  // the requested parameters and the two loops
+  Params& requested_ = state_.requested;
+  std::unique_ptr<Lockstep>& run_ = state_.run;  // the main loop and its comparison
+  Experiment start_;  // where the run started (params, comparison, time scale, title)
+  std::vector<ExperimentEvent> timeline_;  // every accepted change since
+  bool timeline_full_ = false;
+  std::vector<ExperimentEvent> script_;  // an experiment being replayed
+  std::size_t script_next_ = 0;
+  NoteView note_;
+  long long notes_seen_ = 0;
   SessionStatus status_ = SessionStatus::kRunning;
   double time_scale_ = kDefaultTimeScale;
   std::uint64_t params_version_ = 1;

@@ -2,17 +2,30 @@
 
 namespace usv::server {
 
-std::shared_ptr<Session> SessionManager::create(const Params& params, const std::string& label,
-                                                Clock::time_point now, const std::optional<Overrides>& comparison) {
+std::shared_ptr<Session> SessionManager::add(
+    const std::function<std::shared_ptr<Session>(std::string id, std::string token)>& make) {
   std::lock_guard lock(m_);
   if (sessions_.size() >= options_.max_sessions) return nullptr;
   std::string id;
   do {
     id = random_hex(8);
   } while (sessions_.count(id) != 0);
-  auto s = std::make_shared<Session>(id, random_hex(32), label, params, now, comparison);
+  auto s = make(id, random_hex(32));
   sessions_[id] = s;
   return s;
+}
+
+std::shared_ptr<Session> SessionManager::create(const Params& params, const std::string& label,
+                                                Clock::time_point now, const std::optional<Overrides>& comparison) {
+  return add([&](std::string id, std::string token) {
+    return std::make_shared<Session>(std::move(id), std::move(token), label, params, now, comparison);
+  });
+}
+
+std::shared_ptr<Session> SessionManager::create(const Experiment& x, const std::string& label, Clock::time_point now) {
+  return add([&](std::string id, std::string token) {
+    return std::make_shared<Session>(std::move(id), std::move(token), label, x, now);
+  });
 }
 
 std::shared_ptr<Session> SessionManager::find(const std::string& id) const {

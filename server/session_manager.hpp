@@ -5,6 +5,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -30,6 +31,8 @@ class SessionManager {
   // nullptr when max_sessions are open.
   std::shared_ptr<Session> create(const Params& params, const std::string& label, Clock::time_point now,
                                   const std::optional<Overrides>& comparison = std::nullopt);
+  // A session that replays the experiment `x` (validated), then carries on.
+  std::shared_ptr<Session> create(const Experiment& x, const std::string& label, Clock::time_point now);
   std::shared_ptr<Session> find(const std::string& id) const;
   bool remove(const std::string& id);
   std::vector<std::shared_ptr<Session>> list() const;
@@ -47,6 +50,7 @@ class SessionManager {
 
  private:
   void reclaim_idle(Clock::time_point now);
+  std::shared_ptr<Session> add(const std::function<std::shared_ptr<Session>(std::string id, std::string token)>& make);
 
   const ManagerOptions options_;
   mutable std::mutex m_;

@@ -53,6 +53,10 @@ json status_json(const std::string& id, const std::string& label, const SessionS
             {"time_scale", v.time_scale},
             {"t", v.t}};
   if (v.status == SessionStatus::kDiverged) j["reason"] = v.reason;
+  if (v.note.index >= 0) {
+    j["note"] = {{"index", v.note.index}, {"k", v.note.k}, {"title", v.note.title}, {"text", v.note.text}, {"pause", v.note.pause}};
+  }
+  if (v.script_left > 0) j["script_left"] = v.script_left;
   return j;
 }
 

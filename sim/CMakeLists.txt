@@ -3,6 +3,7 @@ add_library(usv_sim
   params.cpp
   comparison.cpp
   sweep.cpp
+  experiment.cpp
   metrics.cpp
   simulation.cpp
   lyapunov.cpp

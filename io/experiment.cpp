@@ -1,0 +1,161 @@
+#include "io/experiment.hpp"
+
+#include <string>
+
+#include "io/io.hpp"
+
+namespace usv::io {
+namespace {
+
+json values_to_json(const std::vector<ParamValue>& values) {
+  json j = json::object();
+  Params p;
+  for (const ParamValue& v : values) {
+    v.spec->set(p, v.value);
+    j[std::string(v.spec->key)] = param_to_json(p, *v.spec);
+  }
+  return j;
+}
+
+std::optional<ParamError> values_from_json(const json& obj, std::vector<ParamValue>& out) {
+  if (!obj.is_object() || obj.empty()) return ParamError{"params", "params must be a non-empty object of parameters"};
+  out.clear();
+  for (const auto& [key, value] : obj.items()) {
+    const ParamSpec* spec = find_param(key);
+    if (spec == nullptr) return ParamError{key, "'" + key + "' is not a parameter"};
+    double v = 0;
+    if (auto e = value_from_json(*spec, value, v)) return e;
+    out.push_back({spec, v});
+  }
+  return std::nullopt;
+}
+
+const char* action_name(EventKind k) {
+  switch (k) {
+    case EventKind::kReset: return "reset";
+    case EventKind::kPause: return "pause";
+    case EventKind::kResume: return "resume";
+    case EventKind::kSwap: return "swap";
+    case EventKind::kCompareRemove: return "compare_remove";
+    default: return nullptr;
+  }
+}
+
+}  // namespace
+
+json experiment_to_json(const Experiment& x) {
+  json events = json::array();
+  for (const ExperimentEvent& e : x.events) {
+    json j = {{"k", e.k}};
+    switch (e.kind) {
+      case EventKind::kParams: j["params"] = values_to_json(e.params); break;
+      case EventKind::kCompareSet: j["compare"] = overrides_to_json(e.overrides); break;
+      case EventKind::kCompareChange: j["compare_change"] = overrides_to_json(e.overrides); break;
+      case EventKind::kTimeScale: j["time_scale"] = e.time_scale; break;
+      case EventKind::kNote:
+        j["note"] = {{"title", e.title}, {"text", e.text}};
+        if (e.pause) j["note"]["pause"] = true;
+        break;
+      default: j["action"] = action_name(e.kind); break;
+    }
+    events.push_back(std::move(j));
+  }
+  json j = {{"format", kExperimentFormat}, {"version", kExperimentVersion}, {"params", params_to_json(x.params)},
+            {"time_scale", x.time_scale}, {"events", std::move(events)}};
+  if (!x.title.empty()) j["title"] = x.title;
+  if (!x.description.empty()) j["description"] = x.description;
+  if (x.compare) j["compare"] = overrides_to_json(*x.compare);
+  if (x.end_k >= 0) j["end_k"] = x.end_k;
+  return j;
+}
+
+std::vector<ParamError> experiment_from_json(const json& j, Experiment& out) {
+  if (!j.is_object()) return {{"", "An experiment is a JSON object (docs/EXPERIMENTS.md)."}};
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<long long>() != kExperimentVersion) {
+    return {{"version", "This is not a version " + std::to_string(kExperimentVersion) + " experiment (docs/EXPERIMENTS.md)."}};
+  }
+  Experiment x;
+  for (const auto& [key, value] : j.items()) {
+    if (key == "version") continue;
+    if (key == "format") {
+      if (value != kExperimentFormat) return {{"format", std::string("format must be \"") + kExperimentFormat + "\"."}};
+    } else if (key == "title" || key == "description") {
+      if (!value.is_string() || value.get_ref<const std::string&>().size() > 4000) return {{key, key + " must be a string."}};
+      (key == "title" ? x.title : x.description) = value.get<std::string>();
+    } else if (key == "params") {
+      // Relative to the table's own defaults, so that a file replays the same on any server.
+      if (auto errors = set_from_json(value, x.params); !errors.empty()) return errors;
+    } else if (key == "compare") {
+      x.compare.emplace();
+      if (auto errors = overrides_from_json(value, *x.compare, false); !errors.empty()) return errors;
+    } else if (key == "time_scale") {
+      if (!value.is_number() || !(value.get<double>() > 0)) return {{key, "time_scale must be a positive number."}};
+      x.time_scale = value.get<double>();
+    } else if (key == "end_k") {
+      if (!value.is_number_integer() || value.get<long long>() < 0) return {{key, "end_k must be a whole number >= 0."}};
+      x.end_k = value.get<long long>();
+    } else if (key == "events") {
+      if (!value.is_array()) return {{key, "events must be an array."}};
+    } else {
+      return {{key, "'" + key + "' is not a key of an experiment (format, version, title, description, params, compare, "
+                    "time_scale, events, end_k)."}};
+    }
+  }
+  if (j.contains("events")) {
+    const json& events = j["events"];
+    for (std::size_t i = 0; i < events.size(); ++i) {
+      const json& ej = events[i];
+      const std::string where = "events[" + std::to_string(i) + "]";
+      auto bad = [&](const std::string& why) { return std::vector<ParamError>{{"events", where + ": " + why}}; };
+      if (!ej.is_object() || !ej.contains("k") || !ej["k"].is_number_integer() || ej["k"].get<long long>() < 0) {
+        return bad("each event is an object with k, a whole number >= 0, and one of params, action, compare, "
+                   "compare_change, time_scale, note.");
+      }
+      if (ej.size() != 2) return bad("an event holds k and exactly one of params, action, compare, compare_change, time_scale, note.");
+      ExperimentEvent e;
+      e.k = ej["k"].get<long long>();
+      for (const auto& [key, value] : ej.items()) {
+        if (key == "k") continue;
+        if (key == "params") {
+          e.kind = EventKind::kParams;
+          if (auto err = values_from_json(value, e.params)) return bad(err->message + ".");
+        } else if (key == "action") {
+          static const std::pair<const char*, EventKind> kActions[] = {{"reset", EventKind::kReset}, {"pause", EventKind::kPause},
+              {"resume", EventKind::kResume}, {"swap", EventKind::kSwap}, {"compare_remove", EventKind::kCompareRemove}};
+          bool found = false;
+          for (const auto& [name, kind] : kActions) {
+            if (value == name) {
+              e.kind = kind;
+              found = true;
+            }
+          }
+          if (!found) return bad("action must be one of reset, pause, resume, swap, compare_remove.");
+        } else if (key == "compare" || key == "compare_change") {
+          e.kind = key == "compare" ? EventKind::kCompareSet : EventKind::kCompareChange;
+          if (auto errors = overrides_from_json(value, e.overrides, false); !errors.empty()) return bad(errors.front().message);
+        } else if (key == "time_scale") {
+          if (!value.is_number()) return bad("time_scale must be a number.");
+          e.kind = EventKind::kTimeScale;
+          e.time_scale = value.get<double>();
+        } else if (key == "note") {
+          e.kind = EventKind::kNote;
+          if (!value.is_object() || !value.contains("title") || !value["title"].is_string()) return bad("a note has a title.");
+          for (const auto& [nk, nv] : value.items()) {
+            if (nk == "title") e.title = nv.get<std::string>();
+            else if (nk == "text" && nv.is_string()) e.text = nv.get<std::string>();
+            else if (nk == "pause" && nv.is_boolean()) e.pause = nv.get<bool>();
+            else return bad("a note holds title, text (a string) and pause (true or false).");
+          }
+        } else {
+          return bad("'" + key + "' is not an event field.");
+        }
+      }
+      x.events.push_back(std::move(e));
+    }
+  }
+  if (auto errors = validate_experiment(x); !errors.empty()) return errors;
+  out = std::move(x);
+  return {};
+}
+
+}  // namespace usv::io
