@@ -12,6 +12,7 @@
 #include "render/png.hpp"
 #include "render/renderer.hpp"
 #include "apps/cli.hpp"
+#include "io/experiment.hpp"
 #include "io/io.hpp"
 #include "scene/scene_builder.hpp"
 
@@ -23,7 +24,9 @@ using usv::ParamError;
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 9> kFlags = {{
+constexpr std::array<cli::Flag, 10> kFlags = {{
+    {"experiment", "FILE", "replay an experiment file (as usv-sim --experiment) and render it at the\n"
+                           "--at times (the first time its runs reach each), with its comparison as a ghost"},
     {"ghost", "K=V[,K=V...]", "run a comparison beside the ship (as usv-sim --compare, e.g. chi=0)\n"
                                "and draw it as a translucent ghost hull with its rudder"},
     {"at", "T1,T2,...", "sim times to render (the sample k = round(T/dt) of each)"},
@@ -77,7 +80,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   std::vector<double> times;
-  std::string scene_path;
+  std::string scene_path, experiment_path;
   std::optional<usv::Overrides> ghost;
   long long width = 640, height = 480, tolerance = 2, max_diff = 0;
   std::string out_dir = "snapshot-out", golden_dir;
@@ -98,6 +101,8 @@ int main(int argc, char** argv) {
         }
         pos = comma + 1;
       }
+    } else if (name == "experiment") {
+      experiment_path = value;
     } else if (name == "ghost") {
       ghost.emplace();
       cli::parse_overrides(name, value, *ghost, args.errors);
@@ -123,6 +128,16 @@ int main(int argc, char** argv) {
   }
   if (!scene_path.empty() && !times.empty()) args.errors.push_back({"scene", "--scene and --at do not go together"});
   if (ghost && !scene_path.empty()) args.errors.push_back({"ghost", "--ghost runs a comparison: give the ghost in the --scene file instead"});
+  usv::Experiment experiment;
+  if (!experiment_path.empty() && args.errors.empty()) {
+    if (ghost || !scene_path.empty()) args.errors.push_back({"experiment", "--experiment goes without --ghost and --scene"});
+    if (args.params != usv::Params{}) args.errors.push_back({"experiment", "--experiment starts from the file's parameters"});
+    if (io::json j; cli::read_json_file("experiment", experiment_path, j, args.errors)) {
+      for (auto& e : io::experiment_from_json(j, experiment)) {
+        args.errors.push_back({e.key, "--experiment " + experiment_path + ": " + e.message});
+      }
+    }
+  }
   if (ghost && args.errors.empty()) {
     for (auto& e : usv::validate_comparison(args.params, *ghost)) args.errors.push_back(e);
   }
@@ -157,7 +172,34 @@ int main(int argc, char** argv) {
 
   // Simulate up to the last time, keeping the sample at each requested one.
   const usv::Params& p = args.params;
-  if (scene_path.empty()) {
+  if (!experiment_path.empty()) {
+    // Each --at time is taken the first time a run of the experiment reaches its sample.
+    std::map<double, bool> pending;
+    for (double t : times) pending[t] = true;
+    int last_segment = -1;
+    std::optional<usv::scene::HeadingTrail> trail;
+    usv::replay(experiment, [&](const usv::Sample& s, const usv::Sample* c, int segment, const usv::Params& sp, const usv::Params*) {
+      if (segment != last_segment) {
+        trail.emplace(sp.dt);
+        last_segment = segment;
+      }
+      trail->add(s);
+      for (auto& [t, open] : pending) {
+        if (!open || std::llround(t / sp.dt) != s.k) continue;
+        open = false;
+        usv::render::Scene scene = usv::scene::make_scene(s, sp, trail->points());
+        if (c != nullptr) usv::scene::add_ghost(scene, *c);
+        frames.push_back({frame_name(t), t, scene});
+      }
+    });
+    for (const auto& [t, open] : pending) {
+      if (open) {
+        std::cerr << "usv-snapshot: the experiment never reaches t = " << t << " s\n";
+        return 3;
+      }
+    }
+    std::sort(frames.begin(), frames.end(), [](const Frame& a, const Frame& b) { return a.t < b.t; });
+  } else if (scene_path.empty()) {
     std::map<long long, std::vector<double>> wanted;  // k -> times asking for it
     for (double t : times) wanted[std::llround(t / p.dt)].push_back(t);
     usv::scene::HeadingTrail trail(p.dt);
@@ -195,7 +237,7 @@ int main(int argc, char** argv) {
   }
   const bool comparing = !golden_dir.empty() && !update;
   int failures = 0;
-  io::json manifest = {{"params", io::params_to_json(p)},
+  io::json manifest = {{"params", io::params_to_json(experiment_path.empty() ? p : experiment.params)},
                        {"size", {width, height}},
                        {"backend", renderer->backend()},
                        {"gl_renderer", renderer->gl_renderer()},

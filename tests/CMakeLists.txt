@@ -6,8 +6,9 @@ add_executable(sim_tests sim/blocks_test.cpp sim/simulation_test.cpp sim/params_
 target_link_libraries(sim_tests PRIVATE usv_sim Eigen3::Eigen GTest::gtest_main usv_options)
 gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
-add_executable(io_tests io/io_test.cpp)
+add_executable(io_tests io/io_test.cpp io/lessons_test.cpp)
 target_link_libraries(io_tests PRIVATE usv_io GTest::gtest_main usv_options)
+target_compile_definitions(io_tests PRIVATE USV_LESSONS_DIR="${PROJECT_SOURCE_DIR}/lessons")
 gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 add_executable(scene_tests scene/scene_builder_test.cpp)
@@ -66,6 +67,18 @@ add_test(NAME snapshot.ghost_golden_needs_the_ghost
 set_tests_properties(snapshot.ghost_golden_needs_the_ghost PROPERTIES WILL_FAIL TRUE)
 set_tests_properties(snapshot.paper1_ghost_golden snapshot.ghost_golden_needs_the_ghost PROPERTIES
                      LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
+# Every lesson has golden frames at its key moments, replayed from its file.
+foreach(lesson_at "01-what-quantization-costs|20,40" "02-why-the-rudder-chatters|20,40" "03-observer-speed|15"
+                  "04-a-disturbance|20,25")
+  string(REPLACE "|" ";" parts "${lesson_at}")
+  list(GET parts 0 lesson)
+  list(GET parts 1 at)
+  add_test(NAME snapshot.lesson_${lesson}
+           COMMAND usv-snapshot --experiment ${PROJECT_SOURCE_DIR}/lessons/${lesson}.json --at ${at} --size 256x256
+                   --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/lessons/${lesson} --tolerance 2
+                   --out ${CMAKE_BINARY_DIR}/snapshot-failures-${lesson})
+  set_tests_properties(snapshot.lesson_${lesson} PROPERTIES LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
+endforeach()
 # A missing golden is a failure, not a pass.
 add_test(NAME snapshot.missing_golden_fails
          COMMAND usv-snapshot --at 0 --size 64x64 --compare ${CMAKE_BINARY_DIR}/no-such-golden
