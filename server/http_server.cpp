@@ -639,7 +639,8 @@ bool HttpServer::Impl::stream_step(StreamState& st, httplib::DataSink& sink) {
     if (manager.find(s.id()) == nullptr) {  // deleted or reclaimed
       const std::string bye = "event: gone\ndata: {\"status\":\"gone\"}\n\n";
       sink.write(bye.data(), bye.size());
-      return false;
+      sink.done();  // a clean end of the chunked answer, not a cut connection
+      return true;
     }
     const auto now = Clock::now();
     if (now >= st.next_event) break;

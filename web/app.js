@@ -267,6 +267,7 @@ function onEvent(msg) {
   }
   state.metrics = ev.metrics;
   showComparison(ev.comparison);
+  showNote(ev.note, ev.status);
   state.status = ev.status;
   $('status').textContent = ev.status === 'diverged' ? `diverged: ${ev.reason}` : ev.status;
   if (ev.status === 'diverged') banner(`The run diverged: ${ev.reason} Reset to start again.`);
@@ -275,6 +276,83 @@ function onEvent(msg) {
   if (ev.params_version !== state.paramsVersion) refreshSession();
   updateCounters(ev);
   state.stats.busyMs += performance.now() - t0;
+}
+
+// ---- experiments, lessons and their notes ----
+// The latest note the run reached (followers see the same one at the same moment).
+function showNote(note, status) {
+  state.note = note || null;
+  $('note-panel').hidden = !note;
+  if (!note) return;
+  $('note-title').textContent = note.title;
+  $('note-text').textContent = note.text;
+  $('note-continue').hidden = state.follow || !(note.pause && status === 'paused');
+}
+
+// Replaces this page's session with one that replays `experiment`.
+async function startExperiment(experiment, name) {
+  $('experiment-status').textContent = '';
+  const r = await api('POST', '/api/sessions', { experiment, label: 'dashboard' });
+  if (!r.ok) {
+    $('experiment-status').textContent = `${name} was refused: ${(r.json && r.json.error) || `HTTP ${r.status}`}`;
+    return false;
+  }
+  const old = { id: state.id, token: state.token };
+  state.id = r.json.id;
+  state.token = r.json.token;
+  state.params = r.json.params;
+  state.sensitivity = r.json.sensitivity;
+  state.paramsVersion = r.json.params_version;
+  state.metrics = r.json.metrics;
+  state.timeScale = r.json.time_scale;
+  $('time-scale').value = String(r.json.time_scale);
+  state.buffer.clear();
+  showComparison(r.json.comparison);
+  showNote(r.json.note, r.json.status);
+  showParams();
+  openStream();
+  $('experiment-status').textContent = `Replaying ${name}${experiment.title ? `: “${experiment.title}”` : ''}.`;
+  // The page's old session is no longer shown: end it.
+  if (old.id && old.token) fetch(`/api/sessions/${old.id}`, { method: 'DELETE', headers: { Authorization: `Bearer ${old.token}` } });
+  return true;
+}
+
+async function openExperimentFile(file) {
+  let experiment;
+  try { experiment = JSON.parse(await file.text()); } catch (e) {
+    $('experiment-status').textContent = `${file.name} is not JSON: ${e.message}`;
+    return;
+  }
+  await startExperiment(experiment, file.name);
+}
+
+async function wireExperiments() {
+  $('btn-download-experiment').addEventListener('click', async () => {
+    const r = await fetch(`/api/sessions/${state.id}/experiment`);
+    if (!r.ok) { $('experiment-status').textContent = `No experiment: HTTP ${r.status}`; return; }
+    download(`usv-experiment-${state.id}.json`, 'application/json', await r.text());
+  });
+  $('open-experiment').addEventListener('change', () => { const f = $('open-experiment').files[0]; if (f) openExperimentFile(f); });
+  document.addEventListener('dragover', (e) => { if (!state.follow) e.preventDefault(); });
+  document.addEventListener('drop', (e) => {
+    if (state.follow) return;
+    e.preventDefault();
+    const f = e.dataTransfer && e.dataTransfer.files[0];
+    if (f) openExperimentFile(f);
+  });
+  $('note-continue').addEventListener('click', () => control({ action: 'resume' }));
+  const lessons = await (await fetch('/api/lessons')).json();
+  for (const l of lessons.lessons) {
+    const o = new Option(l.title, l.id);
+    o.title = l.description;
+    $('lesson').append(o);
+  }
+  $('btn-lesson').addEventListener('click', async () => {
+    const id = $('lesson').value;
+    if (!id) return;
+    const r = await fetch(`/api/lessons/${id}`);
+    if (r.ok) await startExperiment(await r.json(), `the lesson ${id}`);
+  });
 }
 
 // ---- the comparison lane ----
@@ -644,7 +722,7 @@ function enterFollowMode(id) {
   const b = $('follow-banner');
   b.hidden = false;
   b.textContent = `Following session ${id} read-only: you see its run live but cannot change it.`;
-  document.querySelectorAll('#panel-controls input, #panel-controls select, #btn-pause, #btn-step, #btn-reset, #compare-buttons button, #compare-buttons input, #cmp-swap, #cmp-remove')
+  document.querySelectorAll('#panel-controls input, #panel-controls select, #btn-pause, #btn-step, #btn-reset, #compare-buttons button, #compare-buttons input, #cmp-swap, #cmp-remove, #open-experiment, #lesson, #btn-lesson')
     .forEach((el) => { el.disabled = true; });
 }
 
@@ -662,6 +740,7 @@ async function main() {
   buildControls();
   wireButtons();
   wireComparison();
+  await wireExperiments();
   state.plots = new Plots(window.uPlot, schema.columns);
   state.plots.onShown = () => { state.dirty = true; };
   state.paperParams = schema.paper;

@@ -544,6 +544,58 @@ describe('dashboard', () => {
     await page.close();
   });
 
+  it('experiments: download one, open one, play a lesson with its notes; a follower sees the same note', async () => {
+    const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 1400 });
+    await page.fill('#param-c1', '2.5');
+    await page.press('#param-c1', 'Enter');
+    await page.waitForFunction(() => window.__usv.params.c1 === 2.5);
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#btn-download-experiment')]);
+    const x = JSON.parse((await (await dl.createReadStream()).toArray()).join(''));
+    assert.equal(x.version, 1);
+    assert.ok(x.events.some((e) => e.params && e.params.c1 === 2.5), 'the change is on the timeline');
+    assert.ok(x.end_k > 0);
+
+    // A bad file is refused, naming the event, and the page keeps its run.
+    const id0 = await page.evaluate(() => window.__usv.id);
+    const dir = mkdtempSync(path.join(os.tmpdir(), 'usv-exp-'));
+    const bad = path.join(dir, 'bad.json');
+    writeFileSync(bad, JSON.stringify({ version: 1, events: [{ k: 10, params: { c1: 2 } }, { k: 5, params: { c1: 3 } }] }));
+    await page.setInputFiles('#open-experiment', bad);
+    await page.waitForFunction(() => /refused/.test(document.getElementById('experiment-status').textContent));
+    assert.match(await page.textContent('#experiment-status'), /events\[1\]/);
+    assert.equal(await page.evaluate(() => window.__usv.id), id0);
+
+    // A good one replays: its note shows, it pauses where the note says, Continue resumes.
+    const good = path.join(dir, 'good.json');
+    writeFileSync(good, JSON.stringify({ version: 1, title: 'two notes', params: { chi: 0.01 }, time_scale: 5,
+      events: [{ k: 0, note: { title: 'First', text: 'watch' } }, { k: 1500, note: { title: 'Stop', text: 'look', pause: true } }] }));
+    await page.setInputFiles('#open-experiment', good);
+    await page.waitForFunction((old) => window.__usv.id !== old && window.__usv.params.chi === 0.01, id0);
+    await page.waitForFunction(() => document.getElementById('note-title').textContent === 'Stop' && window.__usv.status === 'paused',
+      null, { timeout: 10000 });
+    assert.ok(await page.isVisible('#note-continue'));
+    const id1 = await page.evaluate(() => window.__usv.id);
+    // The follower sees the same note at the same moment.
+    const { page: follower } = await openPage(`${base}/?session=${id1}`);
+    await follower.waitForFunction(() => document.getElementById('note-title').textContent === 'Stop');
+    assert.ok(await follower.isHidden('#note-continue'), 'followers cannot resume');
+    await page.click('#note-continue');
+    await page.waitForFunction(() => window.__usv.status === 'running');
+    assert.equal((await getSession(id0)).error !== undefined, true, 'the page\'s old session was ended');
+
+    // The lessons are listed, and one plays.
+    const lessons = await page.evaluate(() => [...document.querySelectorAll('#lesson option')].map((o) => o.value).filter(Boolean));
+    assert.ok(lessons.length >= 3, `lessons listed: ${lessons}`);
+    await page.selectOption('#lesson', '02-why-the-rudder-chatters');
+    await page.click('#btn-lesson');
+    await page.waitForFunction(() => document.getElementById('note-title').textContent === 'Watch Q(τ)', null, { timeout: 5000 });
+    assert.ok(await page.isVisible('#note-panel'));
+    rmSync(dir, { recursive: true, force: true });
+    assert.deepEqual(errors.filter((e) => !/400|404/.test(e)), []);  // the refused file and the ended session log their answers
+    await follower.close();
+    await page.close();
+  });
+
   it('reconnects by itself after a server restart and says so meanwhile', async () => {
     const { page } = await openPage(`${base}/`);
     const oldId = await page.evaluate(() => window.__usv.id);
