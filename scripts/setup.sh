@@ -46,12 +46,20 @@ npm_install() {
   fi
 }
 
-# build DIR [cmake args...]: configure once, then build everything.
+# build DIR [cmake args...] [-- targets...]: configure once, then build
+# everything, or only the targets after --.
 build() {
   local dir=$1
   shift
+  local configure=() targets=()
+  while [ $# -gt 0 ] && [ "$1" != "--" ]; do configure+=("$1"); shift; done
+  [ $# -gt 0 ] && shift && targets=("$@")
   if [ ! -f "$dir/CMakeCache.txt" ]; then
-    cmake -S "$repo" -B "$dir" "$@" >/dev/null
+    cmake -S "$repo" -B "$dir" "${configure[@]}" >/dev/null
   fi
-  cmake --build "$dir" -j "$(nproc)"
+  if [ ${#targets[@]} -gt 0 ]; then
+    cmake --build "$dir" -j "$(nproc)" --target "${targets[@]}"
+  else
+    cmake --build "$dir" -j "$(nproc)"
+  fi
 }
