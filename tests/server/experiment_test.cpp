@@ -28,7 +28,9 @@ std::string send(const TestServer& s, const std::string& method, const std::stri
                       : method == "PUT" ? c.Put(path, h, body, "application/json")
                                         : c.Post(path, h, body, "application/json");
   EXPECT_TRUE(r) << path;
-  if (r) EXPECT_EQ(r->status, 200) << method << " " << path << " " << body << ": " << r->body;
+  if (r) {
+    EXPECT_EQ(r->status, 200) << method << " " << path << " " << body << ": " << r->body;
+  }
   return r ? r->body : "";
 }
 
