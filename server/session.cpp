@@ -7,6 +7,14 @@
 #include "scene/scene_builder.hpp"
 
 namespace usv::server {
+namespace {
+
+// The time passed with an event that changes no pacing (parameters, the
+// comparison): only pause, resume, the time scale and a reset re-anchor the
+// clock, and those come with the caller's time.
+constexpr Clock::time_point kNoPacing{};
+
+}  // namespace
 
 const char* status_name(SessionStatus s) {
   switch (s) {
@@ -238,7 +246,7 @@ std::vector<ParamError> Session::patch_params(const std::function<std::vector<Pa
     changed();
     return {};
   }
-  apply_event_locked(std::move(e), Clock::now());
+  apply_event_locked(std::move(e), kNoPacing);
   return {};
 }
 
@@ -288,7 +296,7 @@ std::vector<ParamError> Session::set_comparison(const Overrides& o) {
   ExperimentEvent e;
   e.kind = EventKind::kCompareSet;
   e.overrides = o;
-  apply_event_locked(std::move(e), Clock::now());
+  apply_event_locked(std::move(e), kNoPacing);
   return {};
 }
 
@@ -303,7 +311,7 @@ std::optional<std::vector<ParamError>> Session::edit_comparison(
   ExperimentEvent e;
   e.kind = EventKind::kCompareChange;
   e.overrides = next;
-  apply_event_locked(std::move(e), Clock::now());
+  apply_event_locked(std::move(e), kNoPacing);
   return std::vector<ParamError>{};
 }
 
@@ -312,7 +320,7 @@ bool Session::clear_comparison() {
   if (!run_->has_comparison()) return false;
   ExperimentEvent e;
   e.kind = EventKind::kCompareRemove;
-  apply_event_locked(std::move(e), Clock::now());
+  apply_event_locked(std::move(e), kNoPacing);
   return true;
 }
 
@@ -325,7 +333,7 @@ ControlResult Session::swap_comparison() {
   if (status_ == SessionStatus::kDiverged) return {409, "The main loop has diverged: reset the session, then swap.", ""};
   ExperimentEvent e;
   e.kind = EventKind::kSwap;
-  apply_event_locked(std::move(e), Clock::now());
+  apply_event_locked(std::move(e), kNoPacing);
   return {};
 }
 
