@@ -24,7 +24,9 @@ namespace io = usv::io;
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 7> kFlags = {{
+constexpr std::array<cli::Flag, 8> kFlags = {{
+    {"shard", "I/N", "with --sweep: only the I-th of N equal slices of its runs, I from 0 to N-1\n"
+                     "(slice 0 prints the header); the slices in order, concatenated, are the sweep"},
     {"experiment", "FILE", "replay an experiment file (docs/EXPERIMENTS.md): its parameters, then\n"
                            "its timeline at the samples it records, to its end; --csv and --summary\n"
                            "as for a run (rows of every run of it, t restarting at each reset)"},
@@ -90,9 +92,12 @@ std::optional<ParamError> parse_sweep(const std::string& text, usv::SweepAxis& a
 // outermost) on `threads` workers and prints one CSV row a run (with the
 // comparison's metrics after the main loop's when there is one).
 int run_sweep(const Params& base, const std::vector<usv::SweepAxis>& axes, const std::optional<usv::Overrides>& compare,
-              unsigned threads) {
+              unsigned threads, long long shard, long long shards) {
   std::vector<Params> runs;
   if (auto errors = usv::sweep_params(base, axes, compare, runs); !errors.empty()) return fail_usage(errors);
+  // This shard's slice: runs [shard n / shards, (shard + 1) n / shards).
+  const long long all = static_cast<long long>(runs.size());
+  runs = std::vector<Params>(runs.begin() + shard * all / shards, runs.begin() + (shard + 1) * all / shards);
   const long long count = static_cast<long long>(runs.size());
   std::vector<usv::ComparedResult> results(runs.size());
   std::atomic<long long> next{0}, done{0};
@@ -122,7 +127,7 @@ int run_sweep(const Params& base, const std::vector<usv::SweepAxis>& axes, const
 
   std::vector<std::string_view> keys;
   for (const auto& a : axes) keys.push_back(a.spec->key);
-  std::string out = io::sweep_header(keys, compare.has_value());
+  std::string out = shard == 0 ? io::sweep_header(keys, compare.has_value()) : std::string();
   for (std::size_t i = 0; i < runs.size(); ++i) {
     std::vector<double> values;
     for (const auto& a : axes) values.push_back(a.spec->get(runs[i]));
@@ -156,6 +161,7 @@ int main(int argc, char** argv) {
   }
   std::string csv_path, summary_path;
   std::vector<std::string> sweep_texts;
+  long long shard = 0, shards = 1;
   std::optional<usv::Overrides> compare;
   std::string experiment_path;
   long long every = 1, threads = std::max(1u, std::thread::hardware_concurrency());
@@ -164,6 +170,15 @@ int main(int argc, char** argv) {
     if (name == "summary") summary_path = value;
     if (name == "sweep") sweep_texts.push_back(value);
     if (name == "experiment") experiment_path = value;
+    if (name == "shard") {
+      const auto slash = value.find('/');
+      if (slash == std::string::npos || !cli::parse_whole(value.substr(slash + 1), 1, 1000000, shards) ||
+          !cli::parse_whole(value.substr(0, slash), 0, shards - 1, shard)) {
+        args.errors.push_back({"shard", "--shard takes I/N with 0 <= I < N, like 0/4"});
+        shard = 0;
+        shards = 1;
+      }
+    }
     if (name == "compare") {
       compare.emplace();
       cli::parse_overrides(name, value, *compare, args.errors);
@@ -181,6 +196,7 @@ int main(int argc, char** argv) {
     if (auto e = parse_sweep(text, axis)) args.errors.push_back(*e);
     axes.push_back(axis);
   }
+  if (shards > 1 && sweep_texts.empty()) args.errors.push_back({"shard", "--shard slices a --sweep"});
   if (!sweep_texts.empty()) {
     if (sweep_texts.size() > 2) args.errors.push_back({"sweep", "--sweep is given once (one key) or twice (a grid)"});
     if (axes.size() == 2 && args.errors.empty() && axes[0].spec == axes[1].spec) {
@@ -209,7 +225,7 @@ int main(int argc, char** argv) {
     }
   }
   if (!args.errors.empty()) return fail_usage(args.errors);
-  if (!axes.empty()) return run_sweep(args.params, axes, compare, static_cast<unsigned>(threads));
+  if (!axes.empty()) return run_sweep(args.params, axes, compare, static_cast<unsigned>(threads), shard, shards);
 
   // Without an output flag, the summary goes to stdout.
   if (csv_path.empty() && summary_path.empty()) summary_path = "-";

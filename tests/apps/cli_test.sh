@@ -96,4 +96,18 @@ for bad in "--sweep chi=0:0.1:3:log" "--sweep chi=0:0.1:3:cubic" "--sweep chi=0:
   check "'$bad' exits 2, prints no rows, explains" "[ $rc -eq 2 ] && [ ! -s $tmp/gbad.csv ] && [ -s $tmp/gerr ]"
 done
 
+# Shards: the slices, in order, concatenated, are the whole sweep.
+"$sim" --duration 1 --sweep chi=0:0.02:7 --sweep c1=1:2:2 >"$tmp/whole.csv"
+for i in 0 1 2; do "$sim" --duration 1 --sweep chi=0:0.02:7 --sweep c1=1:2:2 --shard $i/3 >"$tmp/shard$i.csv"; done
+check "three shards concatenated are the sweep" "cat $tmp/shard0.csv $tmp/shard1.csv $tmp/shard2.csv | cmp -s - $tmp/whole.csv"
+check "each shard holds some rows" "[ \$(wc -l <$tmp/shard1.csv) -ge 4 ] && [ \$(wc -l <$tmp/shard2.csv) -ge 4 ]"
+for bad in "--shard 3/3" "--shard -1/3" "--shard 1" "--shard 0/0"; do
+  # shellcheck disable=SC2086
+  "$sim" --sweep chi=0:0.02:3 $bad >"$tmp/sbad.csv" 2>"$tmp/serr"
+  rc=$?
+  check "'$bad' exits 2 and explains" "[ $rc -eq 2 ] && [ ! -s $tmp/sbad.csv ] && grep -q shard $tmp/serr"
+done
+"$sim" --shard 0/2 --summary "$tmp/noshard.json" 2>"$tmp/serr"
+check "--shard without --sweep exits 2" "[ $? -eq 2 ]"
+
 [ "$fails" -eq 0 ]
