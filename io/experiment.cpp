@@ -7,16 +7,6 @@
 namespace usv::io {
 namespace {
 
-json values_to_json(const std::vector<ParamValue>& values) {
-  json j = json::object();
-  Params p;
-  for (const ParamValue& v : values) {
-    v.spec->set(p, v.value);
-    j[std::string(v.spec->key)] = param_to_json(p, *v.spec);
-  }
-  return j;
-}
-
 std::optional<ParamError> values_from_json(const json& obj, std::vector<ParamValue>& out) {
   if (!obj.is_object() || obj.empty()) return ParamError{"params", "params must be a non-empty object of parameters"};
   out.clear();

@@ -117,15 +117,17 @@ std::vector<ParamError> overrides_from_json(const json& obj, Overrides& o, bool 
   return errors;
 }
 
-json overrides_to_json(const Overrides& o) {
+json values_to_json(std::span<const ParamValue> values) {
   json j = json::object();
-  Params values;
-  for (const Override& item : o.items()) {
-    item.spec->set(values, item.value);
-    j[std::string(item.spec->key)] = param_to_json(values, *item.spec);
+  Params p;
+  for (const ParamValue& v : values) {
+    v.spec->set(p, v.value);
+    j[std::string(v.spec->key)] = param_to_json(p, *v.spec);
   }
   return j;
 }
+
+json overrides_to_json(const Overrides& o) { return values_to_json(o.items()); }
 
 json param_to_json(const Params& p, const ParamSpec& spec) {
   if (spec.type == ParamType::kChoice) return param_value_text(p, spec);

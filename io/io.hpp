@@ -52,6 +52,8 @@ std::optional<ParamError> value_from_json(const ParamSpec& spec, const json& val
 // returns every problem and leaves `o` unchanged. Ranges are
 // validate_comparison()'s (the caller knows the main loop's parameters).
 std::vector<ParamError> overrides_from_json(const json& obj, Overrides& o, bool null_erases);
+// Parameter values by key: a number, or a choice's name.
+json values_to_json(std::span<const ParamValue> values);
 json overrides_to_json(const Overrides& o);
 
 json params_to_json(const Params& p);

@@ -38,15 +38,7 @@ void Overrides::erase(std::string_view key) {
   std::erase_if(items_, [&](const Override& o) { return o.spec->key == key; });
 }
 
-Params Overrides::apply(const Params& main) const {
-  Params p = main;
-  for (int pass = 0; pass < 2; ++pass) {
-    for (const Override& o : items_) {
-      if (apply_pass(o.spec->key) == pass) o.spec->set(p, o.value);
-    }
-  }
-  return p;
-}
+Params Overrides::apply(const Params& main) const { return with_values(main, items_); }
 
 Overrides Overrides::inverse(const Params& main) const {
   Overrides back;

@@ -18,11 +18,7 @@ namespace usv {
 inline constexpr std::string_view kComparisonPrefix = "cmp_";
 
 // One parameter the comparison sets to its own value.
-struct Override {
-  const ParamSpec* spec;
-  double value;  // a choice as its index, like ParamSpec::get
-  bool operator==(const Override&) const = default;
-};
+using Override = ParamValue;
 
 // True for the keys both loops share and the comparison cannot override:
 // the sample period and the run length (the two loops step the same samples).

@@ -5,16 +5,6 @@
 
 namespace usv {
 
-Params with_values(const Params& p, const std::vector<ParamValue>& values) {
-  Params out = p;
-  for (int pass = 0; pass < 2; ++pass) {
-    for (const ParamValue& v : values) {
-      if (apply_pass(v.spec->key) == pass) v.spec->set(out, v.value);
-    }
-  }
-  return out;
-}
-
 std::vector<ParamValue> changed_values(const Params& prev, const Params& next) {
   // A changed row that sets others (chi) is applied first on replay and sets
   // them too: they are then recorded with it, so that with_values(prev, ...)

@@ -29,13 +29,6 @@ enum class EventKind {
   kNote,           // an annotation for the class, optionally pausing there
 };
 
-// One parameter value of an event, a choice as its index.
-struct ParamValue {
-  const ParamSpec* spec;
-  double value;
-  bool operator==(const ParamValue&) const = default;
-};
-
 struct ExperimentEvent {
   long long k = 0;  // taking effect between samples k and k + 1 of the run in progress
   EventKind kind = EventKind::kParams;
@@ -64,8 +57,6 @@ struct RunState {
       : requested(p), run(std::make_unique<Lockstep>(p, compare)) {}
 };
 
-// `p` with an event's parameter values applied (chi first).
-Params with_values(const Params& p, const std::vector<ParamValue>& values);
 // The values of `next` that differ from `prev`, in table order (what a
 // parameter event records).
 std::vector<ParamValue> changed_values(const Params& prev, const Params& next);

@@ -104,6 +104,16 @@ int apply_pass(std::string_view key) {
   return spec != nullptr && !spec->sets.empty() ? 0 : 1;
 }
 
+Params with_values(const Params& p, std::span<const ParamValue> values) {
+  Params out = p;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const ParamValue& v : values) {
+      if (apply_pass(v.spec->key) == pass) v.spec->set(out, v.value);
+    }
+  }
+  return out;
+}
+
 const ParamSpec* find_param(std::string_view key) {
   for (const ParamSpec& spec : kTable) {
     if (spec.key == key) return &spec;

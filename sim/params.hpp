@@ -85,6 +85,17 @@ std::span<const ParamSpec> param_table();
 // The row for `key`, or nullptr.
 const ParamSpec* find_param(std::string_view key);
 
+// One parameter's value, a choice as its index (as ParamSpec::get gives it).
+struct ParamValue {
+  const ParamSpec* spec;
+  double value;
+  bool operator==(const ParamValue&) const = default;
+};
+
+// `p` with `values` applied in apply_pass() order: rows that set other keys
+// (chi) first, so that a per-channel value given beside chi wins.
+Params with_values(const Params& p, std::span<const ParamValue> values);
+
 // The pass in which a key is applied within one request or command line:
 // 0 for rows that set other keys (chi), 1 for the rest, so that a
 // per-channel key given beside chi wins for its channel.

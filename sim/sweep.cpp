@@ -46,12 +46,9 @@ std::vector<ParamError> sweep_params(const Params& base, std::span<const SweepAx
   out.reserve(static_cast<std::size_t>(runs));
   for (long long n = 0; n < runs; ++n) {
     const long long idx[2] = {n / inner, n % inner};
-    Params p = base;
-    for (int pass = 0; pass < 2; ++pass) {
-      for (std::size_t a = 0; a < axes.size(); ++a) {
-        if (apply_pass(axes[a].spec->key) == pass) axes[a].spec->set(p, axes[a].value(idx[a]));
-      }
-    }
+    std::vector<ParamValue> values;
+    for (std::size_t a = 0; a < axes.size(); ++a) values.push_back({axes[a].spec, axes[a].value(idx[a])});
+    const Params p = with_values(base, values);
     auto problems = validate(p);
     if (problems.empty() && comparison) problems = validate_comparison(p, *comparison);
     for (auto& e : problems) errors.push_back({e.key, "sweep run " + std::to_string(n) + ": " + e.message});
