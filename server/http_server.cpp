@@ -144,9 +144,10 @@ struct HttpServer::Impl {
     return true;
   }
 
-  // Parameters of a batch request: the server's defaults with the body's
-  // table keys, and its comparison; each run at most max_batch_samples.
-  bool batch_params(const json& body, std::span<const std::string_view> extra, Params& p,
+  // The parameters of a request that makes a run (a session, a batch run, a
+  // sweep): the server's defaults with the body's table keys, and its
+  // comparison ("compare"), both validated; false after answering the error.
+  bool request_params(const json& body, std::span<const std::string_view> extra, Params& p,
                     std::optional<Overrides>& compare, httplib::Response& res);
 
   // The lessons folder's experiments, by file name without .json, in name
@@ -159,7 +160,7 @@ struct HttpServer::Impl {
   bool stream_step(StreamState& st, httplib::DataSink& sink);
 };
 
-bool HttpServer::Impl::batch_params(const json& body, std::span<const std::string_view> extra, Params& p,
+bool HttpServer::Impl::request_params(const json& body, std::span<const std::string_view> extra, Params& p,
                                     std::optional<Overrides>& compare, httplib::Response& res) {
   p = options.defaults;
   if (auto errors = io::apply_json(body, p, extra); !errors.empty()) {
@@ -236,6 +237,7 @@ void HttpServer::Impl::routes() {
       }
       label = body["label"];
     }
+    std::shared_ptr<Session> s;
     if (body.contains("experiment")) {  // a session that replays an experiment file
       for (const auto& [key, value] : body.items()) {
         if (key != "experiment" && key != "label") {
@@ -245,27 +247,14 @@ void HttpServer::Impl::routes() {
       Experiment x;
       if (auto errors = io::experiment_from_json(body["experiment"], x); !errors.empty()) return send_param_errors(res, errors);
       if (auto e = time_scale_problem(x)) return send_error(res, 400, *e, "time_scale");
-      auto s = manager.create(x, label, Clock::now());
-      if (!s) return send_error(res, 503, "The server already runs its maximum of " + std::to_string(options.max_sessions) + " sessions.");
-      json answer = detail_json(s->view());
-      answer["token"] = s->token();
-      answer["stream"] = "/api/sessions/" + s->id() + "/stream";
-      return send_json(res, 201, answer);
+      s = manager.create(x, label, Clock::now());
+    } else {
+      static constexpr std::string_view kExtra[] = {"label", "compare"};
+      Params p;
+      std::optional<Overrides> compare;
+      if (!request_params(body, kExtra, p, compare, res)) return;
+      s = manager.create(p, label, Clock::now(), compare);
     }
-    Params p = options.defaults;
-    static constexpr std::string_view kExtra[] = {"label", "compare"};
-    if (auto errors = io::apply_json(body, p, kExtra); !errors.empty()) {
-      send_param_errors(res, errors);
-      return;
-    }
-    std::optional<Overrides> compare;
-    if (body.contains("compare")) {
-      compare.emplace();
-      auto errors = io::overrides_from_json(body["compare"], *compare, false);
-      if (errors.empty()) errors = validate_comparison(p, *compare);
-      if (!errors.empty()) return send_param_errors(res, errors);
-    }
-    auto s = manager.create(p, label, Clock::now(), compare);
     if (!s) {
       send_error(res, 503, "The server already runs its maximum of " +
                                std::to_string(options.max_sessions) +
@@ -435,7 +424,7 @@ void HttpServer::Impl::batch_routes() {
     static constexpr std::string_view kExtra[] = {"compare", "points", "columns"};
     Params p;
     std::optional<Overrides> compare;
-    if (!batch_params(body, kExtra, p, compare, res) || !within_samples(p, options.max_batch_samples, res)) return;
+    if (!request_params(body, kExtra, p, compare, res) || !within_samples(p, options.max_batch_samples, res)) return;
     long long points = io::kDefaultTrajectoryPoints;
     if (body.contains("points")) {
       const json& v = body["points"];
@@ -496,7 +485,7 @@ void HttpServer::Impl::batch_routes() {
     static constexpr std::string_view kExtra[] = {"compare", "axes"};
     Params p;
     std::optional<Overrides> compare;
-    if (!batch_params(body, kExtra, p, compare, res)) return;
+    if (!request_params(body, kExtra, p, compare, res)) return;
     const json axes_json = body.contains("axes") ? body["axes"] : json();
     if (!axes_json.is_array() || axes_json.empty() || axes_json.size() > 2) {
       return send_error(res, 400, "axes must be an array of one or two sweeps like {\"key\": \"chi\", \"start\": 0, "

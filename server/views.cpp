@@ -91,23 +91,28 @@ json detail_json(const SessionView& v) {
   return j;
 }
 
+namespace {
+
+// The rows' streamed columns as arrays, each named with `prefix`; a row that
+// `has` marks absent is null.
+void add_columns(json& samples, std::string_view prefix, const std::vector<StreamRow>& rows,
+                 const std::vector<char>* has = nullptr) {
+  for (std::size_t c = 0; c < kStreamColumns.size(); ++c) {
+    json col = json::array();
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      col.push_back(has == nullptr || (*has)[i] ? json(rows[i][c]) : json(nullptr));
+    }
+    samples[std::string(prefix).append(kStreamColumns[c].name)] = std::move(col);
+  }
+}
+
+}  // namespace
+
 json stream_event_json(const std::string& id, const std::string& label, const StreamBatch& b) {
   json samples = json::object();
   samples["k"] = b.ks;
-  for (std::size_t c = 0; c < kStreamColumns.size(); ++c) {
-    json col = json::array();
-    for (const StreamRow& row : b.rows) col.push_back(row[c]);
-    samples[std::string(kStreamColumns[c].name)] = std::move(col);
-  }
-  if (!b.cmp_rows.empty()) {
-    for (std::size_t c = 0; c < kStreamColumns.size(); ++c) {
-      json col = json::array();
-      for (std::size_t i = 0; i < b.cmp_rows.size(); ++i) {
-        col.push_back(b.cmp_has[i] ? json(b.cmp_rows[i][c]) : json(nullptr));
-      }
-      samples[std::string(kComparisonPrefix).append(kStreamColumns[c].name)] = std::move(col);
-    }
-  }
+  add_columns(samples, "", b.rows);
+  if (!b.cmp_rows.empty()) add_columns(samples, kComparisonPrefix, b.cmp_rows, &b.cmp_has);
   json j = status_json(id, label, b);
   j["samples"] = std::move(samples);
   add_progress(j, b);

@@ -3,6 +3,7 @@
 import { drawShip } from './ship.js';
 import { Plots, SampleBuffer } from './plots.js';
 import { initBatchViews } from './batch.js';
+import { downloadText as download } from './download.js';
 
 const $ = (id) => document.getElementById(id);
 const MAIN_KEYS = ['chi', 'c1', 'c2', 'varsigma', 'epsilon'];
@@ -661,14 +662,6 @@ function frame() {
 }
 
 // ---- buttons ----
-function download(name, type, text) {
-  const a = document.createElement('a');
-  a.href = URL.createObjectURL(new Blob([text], { type }));
-  a.download = name;
-  a.click();
-  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
-}
-
 async function control(body) {
   const r = await api('POST', `/api/sessions/${state.id}/control`, body);
   if (r.ok) {

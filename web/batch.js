@@ -1,6 +1,8 @@
 // The two batch views: "Reproduce the paper" (POST /api/runs) and the
 // trade-off map (POST /api/sweeps, progress over SSE). Both run on the server
 // beside the live session and leave it alone until a point is clicked.
+import { downloadText, downloadUrl } from './download.js';
+
 const $ = (id) => document.getElementById(id);
 
 // ---- reproduce the paper ----
@@ -24,17 +26,6 @@ const PAPER_PLOTS = {
 const PAPER_COLUMNS = [...new Set(Object.values(PAPER_PLOTS).flat().map(([c]) => c))];
 const fmt = (v) => (Number.isInteger(v) ? v.toLocaleString('en') : Number(v.toPrecision(4)).toString());
 
-function download(name, href) {
-  const a = document.createElement('a');
-  a.href = href;
-  a.download = name;
-  a.click();
-}
-const downloadText = (name, type, text) => {
-  const url = URL.createObjectURL(new Blob([text], { type }));
-  download(name, url);
-  setTimeout(() => URL.revokeObjectURL(url), 1000);
-};
 
 export function initBatchViews(ctx) {
   const { api, state, uPlot } = ctx;
@@ -106,7 +97,7 @@ export function initBatchViews(ctx) {
     g.fillStyle = '#0f213a';
     g.fillRect(0, 0, c.width, c.height);
     g.drawImage(src, 0, 0);
-    download(`usv-${paper.scenario}-${b.dataset.png}.png`, c.toDataURL('image/png'));
+    downloadUrl(`usv-${paper.scenario}-${b.dataset.png}.png`, c.toDataURL('image/png'));
   }));
   document.querySelectorAll('#paper-figures [data-csv]').forEach((b) => b.addEventListener('click', () => {
     if (!paper.data) return;
