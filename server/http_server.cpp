@@ -198,9 +198,8 @@ std::vector<std::pair<std::string, Experiment>> HttpServer::Impl::lessons() cons
 
 // A time scale of an experiment outside what a live session accepts.
 std::optional<std::string> time_scale_problem(const Experiment& x) {
-  auto bad = [](double v) { return !(v >= kMinTimeScale && v <= kMaxTimeScale); };
-  bool any = bad(x.time_scale);
-  for (const ExperimentEvent& e : x.events) any = any || (e.kind == EventKind::kTimeScale && bad(e.time_scale));
+  bool any = !time_scale_ok(x.time_scale);
+  for (const ExperimentEvent& e : x.events) any = any || (e.kind == EventKind::kTimeScale && !time_scale_ok(e.time_scale));
   if (!any) return std::nullopt;
   return "An experiment's time scales must be from " + format_number(kMinTimeScale) + " to " + format_number(kMaxTimeScale) + ".";
 }

@@ -69,7 +69,7 @@ Session::Session(std::string id, std::string token, std::string label, const Exp
   std::lock_guard lock(m_);
   start_.title = x.title;
   start_.description = x.description;
-  start_.time_scale = time_scale_ = std::clamp(x.time_scale, kMinTimeScale, kMaxTimeScale);
+  start_.time_scale = time_scale_ = x.time_scale;  // validated: time_scale_ok
   script_ = x.events;
   play_script_locked(now);
 }
@@ -252,7 +252,7 @@ std::vector<ParamError> Session::patch_params(const std::function<std::vector<Pa
 
 ControlResult Session::control(Action action, std::optional<double> time_scale, Clock::time_point now) {
   std::lock_guard lock(m_);
-  if (time_scale && (!std::isfinite(*time_scale) || *time_scale < kMinTimeScale || *time_scale > kMaxTimeScale)) {
+  if (time_scale && !time_scale_ok(*time_scale)) {
     return {400, "time_scale must be a number from " + format_number(kMinTimeScale) + " to " + format_number(kMaxTimeScale) + ".",
             "time_scale"};
   }

@@ -29,6 +29,8 @@ const char* status_name(SessionStatus s);
 
 // The time-scale range a session accepts (sim seconds per wall second).
 inline constexpr double kMinTimeScale = 0.1, kMaxTimeScale = 50.0, kDefaultTimeScale = 1.0;
+// True for a time scale a session accepts (finite, within the range).
+inline bool time_scale_ok(double v) { return v >= kMinTimeScale && v <= kMaxTimeScale; }
 // Samples a session keeps for its streams: 4 s at 1x and dt = 1 ms; 80 ms at 50x.
 inline constexpr std::size_t kRingCapacity = 4096;
 // Behind real time by more than this, a session drops the backlog (resyncs).
@@ -107,7 +109,8 @@ class Session {
   Session(std::string id, std::string token, std::string label, const Params& params, Clock::time_point now,
           const std::optional<Overrides>& comparison = std::nullopt);
   // A session that replays `x` live (at its time scale, pausing where it
-  // says), then carries on as any other. Precondition: validated.
+  // says), then carries on as any other. Precondition: validated, every
+  // time scale time_scale_ok().
   Session(std::string id, std::string token, std::string label, const Experiment& x, Clock::time_point now);
 
   // The session as an experiment file's content: where it started, every
