@@ -31,6 +31,7 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(PNG REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
+find_package(CURL REQUIRED)  # usv-load's streaming clients
 
 add_subdirectory(sim)
 add_subdirectory(render)

@@ -16,10 +16,13 @@
 //   build/bin/usv-load --server build/bin/usv-server --clients 200 --seconds 20 --churn 1000
 #include <signal.h>
 #include <spawn.h>
+#include <sys/epoll.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -33,6 +36,7 @@
 #include <thread>
 #include <vector>
 
+#include <curl/curl.h>
 #include <nlohmann/json.hpp>
 #include <httplib.h>
 
@@ -60,6 +64,14 @@ struct ProcStats {
   long threads = 0;
 };
 
+// This program's own CPU seconds (every thread), to say what the load costs.
+double self_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
+}
+
 ProcStats proc_stats(pid_t pid) {
   ProcStats s;
   std::ifstream status("/proc/" + std::to_string(pid) + "/status");
@@ -83,14 +95,17 @@ ProcStats proc_stats(pid_t pid) {
   return s;
 }
 
-// Reads the number after the last "key": in a JSON text without parsing it
-// all. The server writes keys in sorted order, so the event's own "t" comes
-// after the "samples" object's "t" column.
-bool find_number(const std::string& text, const char* key, double& out) {
-  const std::string k = std::string("\"") + key + "\":";
-  const auto pos = text.rfind(k);
-  if (pos == std::string::npos) return false;
-  out = std::strtod(text.c_str() + pos + k.size(), nullptr);
+// Reads the number after the first (or the last) "key": in a JSON text
+// without parsing it all. The server writes keys in sorted order, so the
+// event's own "t" is the last "t" (after the "samples" object's "t" column)
+// and near the end, and "params_version" comes before the samples.
+bool find_number(std::string_view text, std::string_view key, double& out, bool last) {
+  char k[64];
+  const int n = std::snprintf(k, sizeof k, "\"%.*s\":", static_cast<int>(key.size()), key.data());
+  const std::string_view needle(k, static_cast<std::size_t>(n));
+  const auto pos = last ? text.rfind(needle) : text.find(needle);
+  if (pos == std::string_view::npos) return false;
+  std::from_chars(text.data() + pos + static_cast<std::size_t>(n), text.data() + text.size(), out);
   return true;
 }
 
@@ -105,6 +120,7 @@ struct Options {
   bool check = false;  // test mode: exit 1 unless the run behaved (no timing asserts)
   bool compare = false;  // the load phase's sessions each hold a comparison
   int sweep_runs = 0;     // a batch sweep of this many runs during the load window
+  int client_threads = 2;  // threads the streaming clients share
 };
 
 struct Server {
@@ -158,7 +174,7 @@ struct Client {
   Session session;
   std::vector<double> gaps_ms;
   double first_t = -1, last_t = -1;
-  Clock::time_point first_at, last_at;
+  Clock::time_point first_at, last_at, prev;
   long events = 0;
   std::atomic<int> target_version{0};
   std::atomic<int> seen_version{0};
@@ -166,50 +182,149 @@ struct Client {
   std::vector<double> probe_ms;
   std::atomic<bool> connected{false};
   std::atomic<bool> saw_comparison{false};  // an event carried the comparison's columns
-  std::thread thread;
-  std::unique_ptr<httplib::Client> http;
+  std::string buffer;  // bytes not yet split into events
+  std::mutex* probe_mutex = nullptr;
+
+  // The stream's bytes as they arrive: one "data:" frame per event.
+  void on_bytes(const char* data, std::size_t len) {
+    buffer.append(data, len);
+    std::size_t begin = 0;
+    for (std::size_t end; (end = buffer.find("\n\n", begin)) != std::string::npos; begin = end + 2) {
+      const std::string_view frame(buffer.data() + begin, end - begin);
+      if (frame.find("data: ") == std::string_view::npos) continue;
+      on_event(frame);
+    }
+    buffer.erase(0, begin);
+  }
+
+  void on_event(std::string_view frame) {
+    const auto now = Clock::now();
+    connected = true;
+    if (events < 3 && !saw_comparison && frame.find("\"cmp_psi\":[") != std::string_view::npos) saw_comparison = true;
+    double t = 0, version = 0;
+    find_number(frame, "t", t, true);
+    find_number(frame, "params_version", version, false);
+    seen_version = static_cast<int>(version);
+    if (events++ > 0) gaps_ms.push_back(std::chrono::duration<double, std::milli>(now - prev).count());
+    prev = now;
+    if (first_t < 0) {
+      first_t = t;
+      first_at = now;
+    }
+    last_t = t;
+    last_at = now;
+    const int target = target_version.load();
+    if (target > 0 && version >= target) {
+      const long long start = probe_start_ns.load();
+      const double latency = (std::chrono::duration<double, std::nano>(now.time_since_epoch()).count() -
+                              static_cast<double>(start)) / 1e6;
+      std::lock_guard lock(*probe_mutex);
+      probe_ms.push_back(latency);
+      target_version = 0;
+    }
+  }
 };
 
-void run_client(Client& cl, int port, const std::atomic<bool>& stop, std::mutex& probe_mutex) {
-  cl.http = std::make_unique<httplib::Client>("127.0.0.1", port);
-  cl.http->set_read_timeout(10, 0);
-  std::string buffer;
-  Clock::time_point prev{};
-  cl.http->Get("/api/sessions/" + cl.session.id + "/stream", [&](const char* data, std::size_t len) {
-    buffer.append(data, len);
-    for (std::size_t end; (end = buffer.find("\n\n")) != std::string::npos;) {
-      const std::string frame = buffer.substr(0, end);
-      buffer.erase(0, end + 2);
-      const auto data_pos = frame.find("data: ");
-      if (data_pos == std::string::npos) continue;
-      const auto now = Clock::now();
-      cl.connected = true;
-      if (!cl.saw_comparison && frame.find("\"cmp_psi\":[") != std::string::npos) cl.saw_comparison = true;
-      double t = 0, version = 0;
-      find_number(frame, "t", t);
-      find_number(frame, "params_version", version);
-      cl.seen_version = static_cast<int>(version);
-      if (cl.events++ > 0) cl.gaps_ms.push_back(std::chrono::duration<double, std::milli>(now - prev).count());
-      prev = now;
-      if (cl.first_t < 0) {
-        cl.first_t = t;
-        cl.first_at = now;
+std::size_t on_curl_bytes(char* data, std::size_t size, std::size_t n, void* user) {
+  static_cast<Client*>(user)->on_bytes(data, size * n);
+  return size * n;
+}
+
+// The streaming clients, every one on one thread of libcurl's multi
+// interface (`threads` of them share the clients out), so that the load
+// costs the machine little beside the server it measures: a thread per
+// client, as a blocking client needs, spent as much CPU as the server did.
+class StreamClients {
+ public:
+  StreamClients(int port, const std::vector<Client*>& clients, int threads) {
+    for (int t = 0; t < threads; ++t) {
+      std::vector<Client*> mine;
+      for (std::size_t i = static_cast<std::size_t>(t); i < clients.size(); i += static_cast<std::size_t>(threads)) {
+        mine.push_back(clients[i]);
       }
-      cl.last_t = t;
-      cl.last_at = now;
-      const int target = cl.target_version.load();
-      if (target > 0 && version >= target) {
-        const long long start = cl.probe_start_ns.load();
-        const double latency = (std::chrono::duration<double, std::nano>(now.time_since_epoch()).count() -
-                                static_cast<double>(start)) / 1e6;
-        std::lock_guard lock(probe_mutex);
-        cl.probe_ms.push_back(latency);
-        cl.target_version = 0;
+      threads_.emplace_back([this, port, mine] { run(port, mine); });
+    }
+  }
+  ~StreamClients() { stop(); }
+  void stop() {
+    stop_ = true;
+    for (auto& t : threads_) {
+      if (t.joinable()) t.join();
+    }
+  }
+
+ private:
+  // One thread's clients, driven by socket events (curl_multi_socket_action
+  // over epoll): a wake-up touches only the streams that have bytes.
+  struct Loop {
+    int epoll_fd = -1;
+    long timeout_ms = -1;
+    CURLM* multi = nullptr;
+  };
+  static int on_socket(CURL*, curl_socket_t fd, int what, void* user, void*) {
+    auto* loop = static_cast<Loop*>(user);
+    epoll_event ev{};
+    ev.data.fd = fd;
+    if (what == CURL_POLL_REMOVE) {
+      epoll_ctl(loop->epoll_fd, EPOLL_CTL_DEL, fd, nullptr);
+      return 0;
+    }
+    ev.events = (what & CURL_POLL_IN ? EPOLLIN : 0u) | (what & CURL_POLL_OUT ? EPOLLOUT : 0u);
+    if (epoll_ctl(loop->epoll_fd, EPOLL_CTL_MOD, fd, &ev) != 0) epoll_ctl(loop->epoll_fd, EPOLL_CTL_ADD, fd, &ev);
+    return 0;
+  }
+  static int on_timer(CURLM*, long timeout_ms, void* user) {
+    static_cast<Loop*>(user)->timeout_ms = timeout_ms;
+    return 0;
+  }
+
+  void run(int port, const std::vector<Client*>& clients) {
+    Loop loop;
+    loop.epoll_fd = epoll_create1(EPOLL_CLOEXEC);
+    loop.multi = curl_multi_init();
+    curl_multi_setopt(loop.multi, CURLMOPT_SOCKETFUNCTION, on_socket);
+    curl_multi_setopt(loop.multi, CURLMOPT_SOCKETDATA, &loop);
+    curl_multi_setopt(loop.multi, CURLMOPT_TIMERFUNCTION, on_timer);
+    curl_multi_setopt(loop.multi, CURLMOPT_TIMERDATA, &loop);
+    std::vector<CURL*> easies;
+    for (Client* c : clients) {
+      CURL* e = curl_easy_init();
+      const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/api/sessions/" + c->session.id + "/stream";
+      curl_easy_setopt(e, CURLOPT_URL, url.c_str());
+      curl_easy_setopt(e, CURLOPT_WRITEFUNCTION, on_curl_bytes);
+      curl_easy_setopt(e, CURLOPT_WRITEDATA, c);
+      curl_easy_setopt(e, CURLOPT_TCP_NODELAY, 1L);
+      curl_easy_setopt(e, CURLOPT_NOSIGNAL, 1L);
+      curl_multi_add_handle(loop.multi, e);
+      easies.push_back(e);
+    }
+    int running = 0;
+    curl_multi_socket_action(loop.multi, CURL_SOCKET_TIMEOUT, 0, &running);
+    epoll_event events[256];
+    while (!stop_.load()) {
+      const int wait = loop.timeout_ms < 0 || loop.timeout_ms > 50 ? 50 : static_cast<int>(loop.timeout_ms);
+      const int n = epoll_wait(loop.epoll_fd, events, 256, wait);
+      if (n <= 0) {
+        curl_multi_socket_action(loop.multi, CURL_SOCKET_TIMEOUT, 0, &running);
+        continue;
+      }
+      for (int i = 0; i < n; ++i) {
+        const int flags = (events[i].events & EPOLLIN ? CURL_CSELECT_IN : 0) | (events[i].events & EPOLLOUT ? CURL_CSELECT_OUT : 0) |
+                          (events[i].events & (EPOLLERR | EPOLLHUP) ? CURL_CSELECT_ERR : 0);
+        curl_multi_socket_action(loop.multi, events[i].data.fd, flags, &running);
       }
     }
-    return !stop.load();
-  });
-}
+    for (CURL* e : easies) {
+      curl_multi_remove_handle(loop.multi, e);
+      curl_easy_cleanup(e);
+    }
+    curl_multi_cleanup(loop.multi);
+    close(loop.epoll_fd);
+  }
+
+  std::atomic<bool> stop_{false};
+  std::vector<std::thread> threads_;
+};
 
 int run(const Options& o) {
   const Server srv = start_server(o);
@@ -330,10 +445,12 @@ int run(const Options& o) {
   }
   std::atomic<bool> stop{false};
   std::mutex probe_mutex;
+  std::vector<Client*> streaming;
   for (auto& cl : clients) {
-    Client* c = cl.get();
-    c->thread = std::thread([c, &srv, &stop, &probe_mutex] { run_client(*c, srv.port, stop, probe_mutex); });
+    cl->probe_mutex = &probe_mutex;
+    streaming.push_back(cl.get());
   }
+  StreamClients stream_clients(srv.port, streaming, o.client_threads);
   const auto connect_deadline = Clock::now() + std::chrono::seconds(20);
   while (Clock::now() < connect_deadline &&
          !std::all_of(clients.begin(), clients.end(), [](const auto& c) { return c->connected.load(); })) {
@@ -356,6 +473,7 @@ int run(const Options& o) {
     }
   }
   const ProcStats start = proc_stats(srv.pid);
+  const double self_start = self_cpu_s();
   const auto window_start = Clock::now();
 
   std::vector<double> health_ms;
@@ -405,6 +523,7 @@ int run(const Options& o) {
     }
   }
   const ProcStats end = proc_stats(srv.pid);
+  const double self_cpu = (self_cpu_s() - self_start) / window_s;
 
   std::vector<double> gaps, probe_lat, rtf;
   for (auto& cl : clients) {
@@ -428,6 +547,7 @@ int run(const Options& o) {
   std::printf("  server CPU %.0f%% of one core (%.2f%% per session); RSS %ld KB (%.0f KB per session); threads %ld\n",
               cpu * 100, cpu * 100 / std::max(1, o.clients), end.rss_kb,
               static_cast<double>(end.rss_kb) / std::max(1, o.clients), end.threads);
+  std::printf("  load program CPU %.0f%% of one core (its clients, poller and probes)\n", self_cpu * 100);
   if (o.compare) {
     long comparing = 0;
     for (auto& cl : clients) comparing += cl->saw_comparison ? 1 : 0;
@@ -455,10 +575,7 @@ int run(const Options& o) {
               clean ? "0" : "NOT CLEAN", exit_ms);
   if (!clean) ok = false;
   stop = true;
-  for (auto& cl : clients) {
-    if (cl->http) cl->http->stop();
-    if (cl->thread.joinable()) cl->thread.join();
-  }
+  stream_clients.stop();
   if (o.check) std::printf("%s\n", ok ? "usv-load: behaved" : "usv-load: FAILED");
   return o.check && !ok ? 1 : 0;
 }
@@ -486,6 +603,7 @@ int main(int argc, char** argv) {
       else if (a == "--check") o.check = true;
       else if (a == "--compare") o.compare = true;
       else if (a == "--sweep-runs") o.sweep_runs = static_cast<int>(value(0, 100000));
+      else if (a == "--client-threads") o.client_threads = static_cast<int>(value(1, 64));
       else throw std::invalid_argument("unknown flag " + a);
     } catch (const std::exception& e) {
       std::cerr << "usv-load: " << e.what()
@@ -495,5 +613,8 @@ int main(int argc, char** argv) {
     }
   }
   signal(SIGPIPE, SIG_IGN);
-  return run(o);
+  curl_global_init(CURL_GLOBAL_DEFAULT);
+  const int rc = run(o);
+  curl_global_cleanup();
+  return rc;
 }

@@ -169,41 +169,53 @@ json schema_to_json(const Params& defaults) {
 }
 
 json metrics_to_json(const Metrics& m) {
-  json j = {
-      {"samples", m.samples},
-      {"executions_tau", m.executions_tau},
-      {"executions_q_tau", m.executions_q_tau},
-      {"messages_q_psi", m.q_psi.messages},
-      {"messages_q_r", m.q_r.messages},
-      {"messages_q_tau", m.q_tau.messages},
-      {"max_quant_error_q_psi", m.q_psi.max_abs_error},
-      {"max_quant_error_q_r", m.q_r.max_abs_error},
-      {"max_quant_error_q_tau", m.q_tau.max_abs_error},
-      {"error_samples", m.error_samples},
-      {"rms_heading_error", m.rms_heading_error},
-      {"max_abs_heading_error", m.max_abs_heading_error},
-      {"max_abs_tau", m.max_abs_tau},
-      {"max_abs_tau_gap", m.max_abs_tau_gap},
-      {"lemma3_ratio_max", m.lemma3_ratio_max},
-      {"f_star", m.f_star},
-      {"eso_error_max", m.eso_error_max},
-      {"lemma2_bound", m.lemma2_bound},
-      {"duration_s", m.duration_s},
-  };
+  json j(json::value_t::object);
+  metrics_into(*j.get_ptr<json::object_t*>(), m);
+  return j;
+}
+
+void metrics_into(json::object_t& o, const Metrics& m) {
+  slot(o, "samples") = m.samples;
+  slot(o, "executions_tau") = m.executions_tau;
+  slot(o, "executions_q_tau") = m.executions_q_tau;
+  slot(o, "messages_q_psi") = m.q_psi.messages;
+  slot(o, "messages_q_r") = m.q_r.messages;
+  slot(o, "messages_q_tau") = m.q_tau.messages;
+  slot(o, "max_quant_error_q_psi") = m.q_psi.max_abs_error;
+  slot(o, "max_quant_error_q_r") = m.q_r.max_abs_error;
+  slot(o, "max_quant_error_q_tau") = m.q_tau.max_abs_error;
+  slot(o, "error_samples") = m.error_samples;
+  slot(o, "rms_heading_error") = m.rms_heading_error;
+  slot(o, "max_abs_heading_error") = m.max_abs_heading_error;
+  slot(o, "max_abs_tau") = m.max_abs_tau;
+  slot(o, "max_abs_tau_gap") = m.max_abs_tau_gap;
+  slot(o, "lemma3_ratio_max") = m.lemma3_ratio_max;
+  slot(o, "f_star") = m.f_star;
+  slot(o, "eso_error_max") = m.eso_error_max;
+  slot(o, "lemma2_bound") = m.lemma2_bound;
+  slot(o, "duration_s") = m.duration_s;
   // What each channel costs in bits (docs/MODEL.md, section 9): totals, per
   // second over the run, and over its last second.
-  const std::pair<const char*, const ChannelStats*> channels[] = {
-      {"q_psi", &m.q_psi}, {"q_r", &m.q_r}, {"q_tau", &m.q_tau}};
-  for (const auto& [name, c] : channels) {
-    const std::string n = name;
-    j["bits_fixed_" + n] = c->bits_fixed;
-    j["bits_delta_" + n] = c->bits_delta;
-    j["bits_per_s_fixed_" + n] = m.duration_s > 0 ? static_cast<double>(c->bits_fixed) / m.duration_s : 0.0;
-    j["bits_per_s_delta_" + n] = m.duration_s > 0 ? static_cast<double>(c->bits_delta) / m.duration_s : 0.0;
-    j["bits_last_s_fixed_" + n] = c->bits_fixed_last_s;
-    j["bits_last_s_delta_" + n] = c->bits_delta_last_s;
+  struct Channel {
+    const ChannelStats* c;
+    const char* keys[6];
+  };
+  const Channel channels[] = {
+      {&m.q_psi, {"bits_fixed_q_psi", "bits_delta_q_psi", "bits_per_s_fixed_q_psi", "bits_per_s_delta_q_psi",
+                  "bits_last_s_fixed_q_psi", "bits_last_s_delta_q_psi"}},
+      {&m.q_r, {"bits_fixed_q_r", "bits_delta_q_r", "bits_per_s_fixed_q_r", "bits_per_s_delta_q_r",
+                "bits_last_s_fixed_q_r", "bits_last_s_delta_q_r"}},
+      {&m.q_tau, {"bits_fixed_q_tau", "bits_delta_q_tau", "bits_per_s_fixed_q_tau", "bits_per_s_delta_q_tau",
+                  "bits_last_s_fixed_q_tau", "bits_last_s_delta_q_tau"}}};
+  auto per_s = [&](long long bits) { return m.duration_s > 0 ? static_cast<double>(bits) / m.duration_s : 0.0; };
+  for (const Channel& ch : channels) {
+    slot(o, ch.keys[0]) = ch.c->bits_fixed;
+    slot(o, ch.keys[1]) = ch.c->bits_delta;
+    slot(o, ch.keys[2]) = per_s(ch.c->bits_fixed);
+    slot(o, ch.keys[3]) = per_s(ch.c->bits_delta);
+    slot(o, ch.keys[4]) = ch.c->bits_fixed_last_s;
+    slot(o, ch.keys[5]) = ch.c->bits_delta_last_s;
   }
-  return j;
 }
 
 json sensitivity_to_json(const Params& p) {

@@ -62,6 +62,20 @@ json param_to_json(const Params& p, const ParamSpec& spec);
 // The parameter table, with `defaults` as each row's default.
 json schema_to_json(const Params& defaults = Params{});
 json metrics_to_json(const Metrics& m);
+// The same object written into `o`, reusing the keys already there: what a
+// stream writer that keeps its document between events calls.
+void metrics_into(json::object_t& o, const Metrics& m);
+
+// o[key], made (null) when absent, found without building a key string.
+inline json& slot(json::object_t& o, std::string_view key) {
+  const auto it = o.find(key);
+  return it != o.end() ? it->second : o.emplace(std::string(key), nullptr).first->second;
+}
+// Sets a JSON value to `s`, reusing its buffer when it is a string already.
+inline void set_string(json& j, std::string_view s) {
+  if (auto* p = j.get_ptr<std::string*>()) p->assign(s);
+  else j = std::string(s);
+}
 // How far one level of Q(psi) and Q(r) moves tau (sim/sensitivity.hpp).
 json sensitivity_to_json(const Params& p);
 json errors_to_json(const std::vector<ParamError>& errors);

@@ -5,7 +5,7 @@ repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 # Debian packages the build and the tests need.
 apt_packages=(g++ make cmake pkg-config libeigen3-dev libcpp-httplib-dev nlohmann-json3-dev
-              libosmesa6-dev libgtest-dev libbenchmark-dev libpng-dev)
+              libosmesa6-dev libgtest-dev libbenchmark-dev libpng-dev libcurl4-openssl-dev nginx-core)
 
 as_root() {
   if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi

@@ -3,7 +3,15 @@
 
 #include <httplib.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -12,6 +20,7 @@
 #include "io/trajectory.hpp"
 #include "sim/sweep.hpp"
 #include "server/pacer.hpp"
+#include "server/stream_hub.hpp"
 #include "server/stream_limits.hpp"
 #include "server/views.hpp"
 
@@ -19,7 +28,6 @@ namespace usv::server {
 namespace {
 
 constexpr auto kWaitSlice = std::chrono::milliseconds(50);  // streams notice stop() this fast
-constexpr auto kHeartbeat = std::chrono::seconds(1);
 constexpr std::size_t kMaxLabel = 80;
 
 void send_json(httplib::Response& res, int status, const json& body) {
@@ -58,29 +66,132 @@ bool query_int(const httplib::Request& req, const char* name, int lo, int hi, in
   return false;
 }
 
-// One open SSE stream's cursor.
-struct StreamState {
-  std::shared_ptr<Session> session;
-  long long cursor = -1;  // newest sample sent
-  std::uint64_t seen_change = ~0ull;
-  Clock::time_point next_event;
-  Clock::time_point last_write;
-  std::chrono::nanoseconds period;
-  std::size_t max_rows;
-  bool first = true;
+// A connection's socket as httplib's request code reads and writes it. Ours,
+// not the library's SocketStream, for two reasons: the stream hub needs the
+// socket of a stream's connection (the library never shows it to a route),
+// and Debian's 0.11.4 checks, before every write, that the peer has not
+// closed its side (a recv(MSG_PEEK) that reads EOF), so a client that sends
+// its request and then half-closes (`nc -N`, many scripts) got no answer. A
+// half-closed peer can still read: here a write waits only for room.
+class ConnectionStream final : public httplib::Stream {
+ public:
+  ConnectionStream(int sock, int read_timeout_ms, int write_timeout_ms)
+      : sock_(sock), read_timeout_ms_(read_timeout_ms), write_timeout_ms_(write_timeout_ms) {}
+
+  bool is_readable() const override { return buffered() > 0 || wait(POLLIN, read_timeout_ms_); }
+  bool is_writable() const override { return wait(POLLOUT, write_timeout_ms_); }
+  ssize_t read(char* ptr, std::size_t size) override {
+    if (buffered() == 0) {  // the request parser reads a byte at a time: read ahead
+      if (!wait(POLLIN, read_timeout_ms_)) return -1;
+      const ssize_t n = retry([&] { return ::recv(sock_, buf_, sizeof buf_, 0); });
+      if (n <= 0) return n;
+      begin_ = 0;
+      end_ = static_cast<std::size_t>(n);
+    }
+    const std::size_t n = std::min(size, buffered());
+    std::memcpy(ptr, buf_ + begin_, n);
+    begin_ += n;
+    return static_cast<ssize_t>(n);
+  }
+  ssize_t write(const char* ptr, std::size_t size) override {
+    if (!wait(POLLOUT, write_timeout_ms_)) return -1;
+    return retry([&] { return ::send(sock_, ptr, size, MSG_NOSIGNAL); });
+  }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override { address(true, ip, port); }
+  void get_local_ip_and_port(std::string& ip, int& port) const override { address(false, ip, port); }
+  socket_t socket() const override { return sock_; }
+  // Bytes read ahead and not yet parsed (a next request already sent).
+  std::size_t buffered() const { return end_ - begin_; }
+
+ private:
+  template <class F>
+  static ssize_t retry(F f) {
+    ssize_t n;
+    do n = f();
+    while (n < 0 && errno == EINTR);
+    return n;
+  }
+  bool wait(short what, int timeout_ms) const {
+    pollfd p{sock_, what, 0};
+    int n;
+    do n = ::poll(&p, 1, timeout_ms);
+    while (n < 0 && errno == EINTR);
+    return n > 0 && (p.revents & (what | POLLHUP | POLLERR)) != 0;
+  }
+  void address(bool peer, std::string& ip, int& port) const {
+    sockaddr_storage a{};
+    socklen_t len = sizeof a;
+    if ((peer ? ::getpeername(sock_, reinterpret_cast<sockaddr*>(&a), &len)
+              : ::getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len)) != 0) return;
+    char text[INET6_ADDRSTRLEN] = "";
+    if (a.ss_family == AF_INET) {
+      const auto* v4 = reinterpret_cast<const sockaddr_in*>(&a);
+      ::inet_ntop(AF_INET, &v4->sin_addr, text, sizeof text);
+      port = ntohs(v4->sin_port);
+    } else if (a.ss_family == AF_INET6) {
+      const auto* v6 = reinterpret_cast<const sockaddr_in6*>(&a);
+      ::inet_ntop(AF_INET6, &v6->sin6_addr, text, sizeof text);
+      port = ntohs(v6->sin6_port);
+    }
+    ip = text;
+  }
+
+  int sock_;
+  int read_timeout_ms_, write_timeout_ms_;
+  char buf_[4096];
+  std::size_t begin_ = 0, end_ = 0;
 };
 
-// Debian's compiled cpp-httplib listens with a backlog of 5: a classroom's
-// pages connecting at once would see dropped SYNs and 1 s retransmits. Linux
-// lets listen() be called again to raise the backlog of a listening socket;
-// the socket is a protected member, hence this subclass.
+// The server with our connection loop (see ConnectionStream), which also
+// tells a route the socket of the connection it answers (the stream hub
+// takes it over), and a listen backlog raised from Debian's 5: a classroom's
+// pages connecting at once would see dropped SYNs and 1 s retransmits.
 class Listener : public httplib::Server {
  public:
   void raise_backlog() {
     const auto sock = svr_sock_.load();
     if (sock != INVALID_SOCKET) ::listen(sock, SOMAXCONN);
   }
+  // The socket of the connection this thread is answering; -1 outside one.
+  static int current_socket() { return current_socket_; }
+
+ private:
+  // The library's keep-alive loop, over our stream: requests one after
+  // another on the connection until it closes, idles past the keep-alive
+  // timeout, reaches the keep-alive count, or the server stops.
+  bool process_and_close_socket(socket_t sock) override {
+    current_socket_ = sock;
+    const auto ms = [](time_t s, time_t us) { return static_cast<int>(s * 1000 + us / 1000); };
+    ConnectionStream strm(sock, ms(read_timeout_sec_, read_timeout_usec_), ms(write_timeout_sec_, write_timeout_usec_));
+    bool ok = false;
+    for (std::size_t left = keep_alive_max_count_; left > 0 && next_request(strm); --left) {
+      bool closed = false;
+      ok = process_request(strm, left == 1, closed, nullptr);
+      if (!ok || closed) break;
+    }
+    current_socket_ = -1;
+    ::shutdown(sock, SHUT_RDWR);
+    ::close(sock);
+    return ok;
+  }
+  // Waits (in slices, to notice a stop) for the next request's first bytes.
+  bool next_request(const ConnectionStream& strm) const {
+    if (strm.buffered() > 0) return true;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(keep_alive_timeout_sec_);
+    while (svr_sock_.load() != INVALID_SOCKET) {
+      pollfd p{strm.socket(), POLLIN, 0};
+      const int n = ::poll(&p, 1, 100);
+      if (n > 0) return true;
+      if (n < 0 && errno != EINTR) return false;
+      if (std::chrono::steady_clock::now() >= until) return false;
+    }
+    return false;
+  }
+
+  static thread_local int current_socket_;
 };
+
+thread_local int Listener::current_socket_ = -1;
 
 }  // namespace
 
@@ -96,6 +207,7 @@ struct HttpServer::Impl {
   Pacer pacer;
   BatchRunner batch;
   std::atomic<std::size_t> batch_runs{0};  // POST /api/runs in progress
+  StreamHub hub;  // before http: its streams' connections end before the server's threads do
   Listener http;
   std::atomic<bool> stopping{false};
   std::atomic<std::size_t> streams{0};
@@ -157,7 +269,6 @@ struct HttpServer::Impl {
   void routes();
   void batch_routes();
   void stream(const httplib::Request& req, httplib::Response& res);
-  bool stream_step(StreamState& st, httplib::DataSink& sink);
 };
 
 bool HttpServer::Impl::request_params(const json& body, std::span<const std::string_view> extra, Params& p,
@@ -216,8 +327,11 @@ bool within_samples(const Params& p, long long cap, httplib::Response& res) {
 void HttpServer::Impl::routes() {
   http.Get("/api/health", [this](const httplib::Request&, httplib::Response& res) {
     const double up = std::chrono::duration<double>(Clock::now() - started).count();
-    send_json(res, 200, {{"status", "ok"}, {"sessions", manager.size()},
-                         {"streams", streams.load()}, {"uptime_s", up}});
+    const StreamHub::Counters c = hub.counters();
+    send_json(res, 200, {{"status", "ok"}, {"sessions", manager.size()}, {"streams", streams.load()},
+                         {"uptime_s", up},
+                         {"events", {{"sent", c.events_sent}, {"encoded", c.events_encoded},
+                                     {"skipped", c.events_skipped}, {"dropped_slow", c.dropped_slow}}}});
   });
 
   http.Get("/api/schema", [schema = schema_json(options.defaults, options.batch).dump()](const httplib::Request&,
@@ -602,56 +716,27 @@ void HttpServer::Impl::stream(const httplib::Request& req, httplib::Response& re
                                     " streams; close one or try again later.");
   }
   manager.stream_opened(*s);
-  auto st = std::make_shared<StreamState>();
-  st->session = s;
-  st->period = std::chrono::nanoseconds(1'000'000'000 / rate);
-  st->max_rows = static_cast<std::size_t>(std::max(1, (samples_per_s + rate - 1) / rate));
-  st->next_event = Clock::now();
+  const auto period = std::chrono::nanoseconds(1'000'000'000 / rate);
+  const auto max_rows = static_cast<std::size_t>(std::max(1, (samples_per_s + rate - 1) / rate));
   res.set_header("Cache-Control", "no-cache");
   res.set_header("X-Accel-Buffering", "no");
   res.set_chunked_content_provider(
       "text/event-stream",  // exactly this, or httplib compresses the stream
-      [this, st](std::size_t, httplib::DataSink& sink) { return stream_step(*st, sink); },
-      [this, st](bool) {
-        manager.stream_closed(*st->session, Clock::now());
+      [this, s, period, max_rows](std::size_t, httplib::DataSink& sink) {
+        // The headers are out: the hub writes the events from here on, and
+        // this connection's thread sleeps until it is done with the socket.
+        const int fd = Listener::current_socket();
+        if (fd < 0 || stopping.load()) return false;
+        if (hub.add(fd, s, period, max_rows)->wait_end() != HubStream::End::kGone) return false;
+        const std::string bye = "event: gone\ndata: {\"status\":\"gone\"}\n\n";
+        sink.write(bye.data(), bye.size());
+        sink.done();  // a clean end of the chunked answer, not a cut connection
+        return true;
+      },
+      [this, s](bool) {
+        manager.stream_closed(*s, Clock::now());
         streams.fetch_sub(1);
       });
-}
-
-// Waits for the next event time (in short slices, so stop() and a vanished
-// client are noticed), then writes one event or a heartbeat. False ends the stream.
-bool HttpServer::Impl::stream_step(StreamState& st, httplib::DataSink& sink) {
-  Session& s = *st.session;
-  while (true) {
-    if (stopping.load() || !sink.is_writable()) return false;
-    if (manager.find(s.id()) == nullptr) {  // deleted or reclaimed
-      const std::string bye = "event: gone\ndata: {\"status\":\"gone\"}\n\n";
-      sink.write(bye.data(), bye.size());
-      sink.done();  // a clean end of the chunked answer, not a cut connection
-      return true;
-    }
-    const auto now = Clock::now();
-    if (now >= st.next_event) break;
-    // A parameter or control change is sent at once, not at the next tick.
-    if (s.wait_change(st.seen_change, std::min(st.next_event, now + kWaitSlice)) && !st.first) break;
-  }
-  const auto now = Clock::now();
-  st.next_event = std::max(st.next_event + st.period, now);
-  const std::uint64_t change = s.change_version();
-  const StreamBatch batch = s.stream_batch(st.cursor, st.max_rows);
-  std::string frame;
-  if (st.first) frame = "retry: 1000\n";
-  if (batch.changed || change != st.seen_change) {
-    frame += "data: " + stream_event_json(s.id(), s.label(), batch).dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
-  } else if (now - st.last_write >= kHeartbeat) {
-    frame += ": heartbeat\n\n";  // paused or diverged: nothing new to say
-  }
-  st.first = false;
-  st.seen_change = change;
-  st.cursor = batch.last_k;
-  if (frame.empty()) return true;
-  st.last_write = now;
-  return sink.write(frame.data(), frame.size());
 }
 
 HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {
@@ -712,7 +797,8 @@ void HttpServer::stop() {
   if (m.stopping.exchange(true)) return;
   m.pacer.stop();
   m.batch.stop();
-  m.manager.wake_all();  // streams waiting on a session notice `stopping`
+  m.hub.stop();  // every stream's connection thread returns
+  m.manager.wake_all();
   m.http.stop();
 }
 

@@ -12,7 +12,7 @@ namespace usv::server {
 
 class Pacer {
  public:
-  Pacer(SessionManager& manager, std::chrono::milliseconds tick = std::chrono::milliseconds(4));
+  Pacer(SessionManager& manager, std::chrono::milliseconds tick = std::chrono::milliseconds(10));
   ~Pacer();
   Pacer(const Pacer&) = delete;
   Pacer& operator=(const Pacer&) = delete;

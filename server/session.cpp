@@ -1,5 +1,7 @@
 #include "server/session.hpp"
 
+#include <cerrno>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -204,7 +206,40 @@ void Session::step_locked() {
 
 void Session::changed() {
   ++change_version_;
-  cv_.notify_all();
+  wake_all();
+}
+
+void Session::attach(Waiter& w) const {
+  std::lock_guard lock(waiters_m_);
+  waiters_.push_back(&w);
+}
+
+void Session::detach(Waiter& w) const {
+  std::lock_guard lock(waiters_m_);
+  const auto it = std::find(waiters_.begin(), waiters_.end(), &w);  // one attachment: a hub thread holds one a stream
+  if (it != waiters_.end()) waiters_.erase(it);
+}
+
+void Session::wake_all() const {
+  std::lock_guard lock(waiters_m_);
+  for (Waiter* w : waiters_) w->post();  // a waiter between its check and its sleep returns at once
+}
+
+Session::Waiter::Waiter() { sem_init(&sem, 0, 0); }
+Session::Waiter::~Waiter() { sem_destroy(&sem); }
+
+void Session::Waiter::post() {
+  int v = 0;
+  if (sem_getvalue(&sem, &v) == 0 && v > 0) return;  // already awake; a wake-up more is harmless anyway
+  sem_post(&sem);
+}
+
+void Session::Waiter::sleep_until(Clock::time_point deadline) {
+  // steady_clock is CLOCK_MONOTONIC.
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline.time_since_epoch()).count();
+  const timespec ts{static_cast<time_t>(ns / 1'000'000'000), static_cast<long>(ns % 1'000'000'000)};
+  while (sem_clockwait(&sem, CLOCK_MONOTONIC, &ts) != 0 && errno == EINTR) {
+  }
 }
 
 void Session::advance(Clock::time_point now, long long max_steps) {
@@ -373,12 +408,12 @@ SessionView Session::view() const {
   return v;
 }
 
-StreamBatch Session::stream_batch(long long after_k, std::size_t max_rows) const {
+StreamBatch Session::stream_batch(long long after_k, std::size_t max_rows, long long up_to_k) const {
   std::lock_guard lock(m_);
   StreamBatch b;
   copy_status_locked(b);
   const long long first = std::max(after_k + 1, ring_.first_k());
-  const long long last = ring_.last_k();
+  const long long last = up_to_k < 0 ? ring_.last_k() : std::min(up_to_k, ring_.last_k());
   b.skipped = ring_.first_k() > after_k + 1 && after_k >= 0 ? ring_.first_k() - after_k - 1 : 0;
   // Newest first, evenly spaced, then back to time order.
   if (last >= first && max_rows > 0) {
@@ -406,14 +441,32 @@ StreamBatch Session::stream_batch(long long after_k, std::size_t max_rows) const
   return b;
 }
 
-bool Session::wait_change(std::uint64_t seen_version, Clock::time_point deadline) const {
-  std::unique_lock lock(m_);
-  return cv_.wait_until(lock, deadline, [&] { return change_version_ != seen_version; });
+void Session::close() {
+  closed_ = true;
+  wake_all();
 }
 
-std::uint64_t Session::change_version() const {
-  std::lock_guard lock(m_);
-  return change_version_;
+std::shared_ptr<const Session::SharedEvent> Session::shared_event(std::int64_t period_ns, std::size_t max_rows,
+                                                                  long long tick, std::uint64_t change) const {
+  std::lock_guard lock(events_m_);
+  for (const auto& e : shared_events_) {
+    if (e->period_ns == period_ns && e->max_rows == max_rows) {
+      return e->tick == tick && e->change == change ? e : nullptr;
+    }
+  }
+  return nullptr;
+}
+
+void Session::store_shared_event(std::shared_ptr<const SharedEvent> e) const {
+  std::lock_guard lock(events_m_);
+  for (auto& old : shared_events_) {
+    if (old->period_ns == e->period_ns && old->max_rows == e->max_rows) {
+      old = std::move(e);
+      return;
+    }
+  }
+  if (shared_events_.size() < 8) shared_events_.push_back(std::move(e));  // kinds of stream are few
+  else shared_events_.front() = std::move(e);
 }
 
 Session::FrameState Session::frame_state() const {

@@ -5,6 +5,9 @@
 // pacer thread, an HTTP handler, or a test) supplies the clock.
 #pragma once
 
+#include <semaphore.h>
+
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -148,14 +151,47 @@ class Session {
   ControlResult swap_comparison();
 
   SessionView view() const;
-  // The rows after `after_k`, at most `max_rows` (decimated evenly, always
-  // ending with the newest).
-  StreamBatch stream_batch(long long after_k, std::size_t max_rows) const;
+  // The rows after `after_k` up to `up_to_k` (the newest when negative), at
+  // most `max_rows` (decimated evenly, always ending with the last of them).
+  StreamBatch stream_batch(long long after_k, std::size_t max_rows, long long up_to_k = -1) const;
 
-  // Blocks until the session changes or `deadline`; true if it changed.
-  bool wait_change(std::uint64_t seen_version, Clock::time_point deadline) const;
-  std::uint64_t change_version() const;
-  void wake_all() const { cv_.notify_all(); }
+  // What a stream hub thread sleeps on between its events: a semaphore, so
+  // that the hub and the pacer never queue on the session's lock to wake
+  // up, and a sleep costs one futex call (a condition variable's lock costs
+  // a second one on every wake-up). A change, close() and wake_all() post
+  // to every waiter attached (once per attachment).
+  struct Waiter {
+    Waiter();
+    ~Waiter();
+    Waiter(const Waiter&) = delete;
+    Waiter& operator=(const Waiter&) = delete;
+    void post();
+    void sleep_until(Clock::time_point deadline);  // returns early after a post
+    sem_t sem;
+  };
+  void attach(Waiter& w) const;
+  void detach(Waiter& w) const;
+  std::uint64_t change_version() const { return change_version_.load(); }
+  void wake_all() const;
+  // Removed from its manager (deleted or reclaimed): its streams end.
+  void close();
+  bool closed() const { return closed_.load(); }
+
+  // The stream event made last for one kind of stream (a rate and a size),
+  // shared by every stream of the session that is due at the same tick from
+  // the same cursor: a class following one run costs one encoding a tick.
+  struct SharedEvent {
+    std::int64_t period_ns = 0;
+    std::size_t max_rows = 0;
+    long long tick = 0;           // which tick of the period it was made for
+    std::uint64_t change = 0;     // the change version it was made at
+    long long after_k = -1, last_k = -1;  // it carries the rows (after_k, last_k]
+    std::string text;             // "data: ...\n\n"
+  };
+  // The event for (period, max_rows) made at `tick` and `change`, or null.
+  std::shared_ptr<const SharedEvent> shared_event(std::int64_t period_ns, std::size_t max_rows, long long tick,
+                                                  std::uint64_t change) const;
+  void store_shared_event(std::shared_ptr<const SharedEvent> e) const;
 
   // The current sample, the parameters in force and the trail's headings
   // (scene/scene_builder.hpp), for a frame.
@@ -187,9 +223,14 @@ class Session {
 
   const std::string id_, token_, label_;
   const std::chrono::system_clock::time_point created_;
+  std::atomic<bool> closed_{false};
+
+  mutable std::mutex events_m_;
+  mutable std::vector<std::shared_ptr<const SharedEvent>> shared_events_;  // one per kind of stream
 
   mutable std::mutex m_;
-  mutable std::condition_variable cv_;
+  mutable std::mutex waiters_m_;
+  mutable std::vector<Waiter*> waiters_;
   RunState state_;  // the requested parameters and the two loops
   Params& requested_ = state_.requested;
   std::unique_ptr<Lockstep>& run_ = state_.run;  // the main loop and its comparison
@@ -203,7 +244,7 @@ class Session {
   SessionStatus status_ = SessionStatus::kRunning;
   double time_scale_ = kDefaultTimeScale;
   std::uint64_t params_version_ = 1;
-  std::uint64_t change_version_ = 0;  // bumps on any change a stream should notice
+  std::atomic<std::uint64_t> change_version_{0};  // bumps on any change a stream should notice
   SampleRing ring_;
   SampleRing cmp_ring_{0};  // sized when a comparison is first set
   Clock::time_point anchor_wall_{};

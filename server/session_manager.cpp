@@ -43,7 +43,7 @@ bool SessionManager::remove(const std::string& id) {
     s = it->second;
     sessions_.erase(it);
   }
-  s->wake_all();
+  s->close();
   return true;
 }
 
@@ -99,7 +99,7 @@ void SessionManager::reclaim_idle(Clock::time_point now) {
       }
     }
   }
-  for (auto& s : gone) s->wake_all();
+  for (auto& s : gone) s->close();
 }
 
 }  // namespace usv::server

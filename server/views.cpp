@@ -24,39 +24,71 @@ json pending_json(const Params& in_force, const Params& requested) {
   return pending;
 }
 
-// The comparison lane's state, or null when there is none.
-json comparison_json(const SessionStatusView& v) {
-  if (!v.comparison) return nullptr;
+using io::slot;
+
+void erase_key(json::object_t& o, std::string_view key) {
+  if (const auto it = o.find(key); it != o.end()) o.erase(it);
+}
+
+// The comparison lane's state into `j`, or null when there is none.
+void comparison_into(json& j, const SessionStatusView& v) {
+  if (!v.comparison) {
+    j = nullptr;
+    return;
+  }
   const ComparisonStatus& c = *v.comparison;
-  json j = {{"overrides", io::overrides_to_json(c.overrides)},
-            {"status", c.status == RunStatus::kDiverged ? "diverged" : "running"},
-            {"from_k", c.from_k},
-            {"metrics", io::metrics_to_json(c.metrics)}};
-  if (c.status == RunStatus::kDiverged) j["reason"] = c.reason;
+  if (!j.is_object()) j = json::object();
+  json::object_t& o = *j.get_ptr<json::object_t*>();
+  slot(o, "overrides") = io::overrides_to_json(c.overrides);
+  io::set_string(slot(o, "status"), c.status == RunStatus::kDiverged ? "diverged" : "running");
+  slot(o, "from_k") = c.from_k;
+  json& metrics = slot(o, "metrics");
+  if (!metrics.is_object()) metrics = json::object();
+  io::metrics_into(*metrics.get_ptr<json::object_t*>(), c.metrics);
+  if (c.status == RunStatus::kDiverged) io::set_string(slot(o, "reason"), c.reason);
+  else erase_key(o, "reason");
+}
+
+json comparison_json(const SessionStatusView& v) {
+  json j;
+  comparison_into(j, v);
   return j;
 }
 
 // How the run is going: its metrics and how far it is behind real time.
-void add_progress(json& j, const SessionStatusView& v) {
-  j["metrics"] = io::metrics_to_json(v.metrics);
-  j["lag_s"] = v.lag_s;
-  j["resyncs"] = v.resyncs;
+void progress_into(json::object_t& o, const SessionStatusView& v) {
+  json& metrics = slot(o, "metrics");
+  if (!metrics.is_object()) metrics = json::object();
+  io::metrics_into(*metrics.get_ptr<json::object_t*>(), v.metrics);
+  slot(o, "lag_s") = v.lag_s;
+  slot(o, "resyncs") = v.resyncs;
+}
+
+void add_progress(json& j, const SessionStatusView& v) { progress_into(*j.get_ptr<json::object_t*>(), v); }
+
+void status_into(json::object_t& o, const std::string& id, const std::string& label, const SessionStatusView& v) {
+  io::set_string(slot(o, "id"), id);
+  io::set_string(slot(o, "label"), label);
+  io::set_string(slot(o, "status"), status_name(v.status));
+  slot(o, "params_version") = v.params_version;
+  slot(o, "time_scale") = v.time_scale;
+  slot(o, "t") = v.t;
+  if (v.status == SessionStatus::kDiverged) io::set_string(slot(o, "reason"), v.reason);
+  else erase_key(o, "reason");
+  if (v.note.index >= 0) {
+    slot(o, "note") = {{"index", v.note.index}, {"k", v.note.k}, {"title", v.note.title}, {"text", v.note.text}, {"pause", v.note.pause}};
+  } else {
+    erase_key(o, "note");
+  }
+  if (v.script_left > 0) slot(o, "script_left") = v.script_left;
+  else erase_key(o, "script_left");
 }
 
 }  // namespace
 
 json status_json(const std::string& id, const std::string& label, const SessionStatusView& v) {
-  json j = {{"id", id},
-            {"label", label},
-            {"status", status_name(v.status)},
-            {"params_version", v.params_version},
-            {"time_scale", v.time_scale},
-            {"t", v.t}};
-  if (v.status == SessionStatus::kDiverged) j["reason"] = v.reason;
-  if (v.note.index >= 0) {
-    j["note"] = {{"index", v.note.index}, {"k", v.note.k}, {"title", v.note.title}, {"text", v.note.text}, {"pause", v.note.pause}};
-  }
-  if (v.script_left > 0) j["script_left"] = v.script_left;
+  json j(json::value_t::object);
+  status_into(*j.get_ptr<json::object_t*>(), id, label, v);
   return j;
 }
 
@@ -94,31 +126,60 @@ json detail_json(const SessionView& v) {
 namespace {
 
 // The rows' streamed columns as arrays, each named with `prefix`; a row that
-// `has` marks absent is null.
-void add_columns(json& samples, std::string_view prefix, const std::vector<StreamRow>& rows,
-                 const std::vector<char>* has = nullptr) {
+// `has` marks absent is null. Written over the arrays already there.
+void columns_into(json::object_t& samples, std::string_view prefix, const std::vector<StreamRow>& rows,
+                  const std::vector<char>* has = nullptr) {
+  std::string key(prefix);
   for (std::size_t c = 0; c < kStreamColumns.size(); ++c) {
-    json col = json::array();
+    key.resize(prefix.size());
+    json& col = slot(samples, key.append(kStreamColumns[c].name));
+    if (!col.is_array()) col = json::array();
+    json::array_t& a = *col.get_ptr<json::array_t*>();
+    a.resize(rows.size());
     for (std::size_t i = 0; i < rows.size(); ++i) {
-      col.push_back(has == nullptr || (*has)[i] ? json(rows[i][c]) : json(nullptr));
+      if (has == nullptr || (*has)[i]) a[i] = rows[i][c];
+      else a[i] = nullptr;
     }
-    samples[std::string(prefix).append(kStreamColumns[c].name)] = std::move(col);
   }
+}
+
+void stream_event_into(json::object_t& o, const std::string& id, const std::string& label, const StreamBatch& b) {
+  status_into(o, id, label, b);
+  json& samples = slot(o, "samples");
+  if (!samples.is_object()) samples = json::object();
+  json::object_t& columns = *samples.get_ptr<json::object_t*>();
+  slot(columns, "k") = b.ks;
+  columns_into(columns, "", b.rows);
+  if (!b.cmp_rows.empty()) {
+    columns_into(columns, kComparisonPrefix, b.cmp_rows, &b.cmp_has);
+  } else if (columns.size() > kStreamColumns.size() + 1) {  // the comparison's, from an earlier event
+    std::string key(kComparisonPrefix);
+    for (const SampleColumn& c : kStreamColumns) {
+      key.resize(kComparisonPrefix.size());
+      erase_key(columns, key.append(c.name));
+    }
+  }
+  progress_into(o, b);
+  comparison_into(slot(o, "comparison"), b);
+  if (b.skipped > 0) slot(o, "skipped") = b.skipped;
+  else erase_key(o, "skipped");
 }
 
 }  // namespace
 
 json stream_event_json(const std::string& id, const std::string& label, const StreamBatch& b) {
-  json samples = json::object();
-  samples["k"] = b.ks;
-  add_columns(samples, "", b.rows);
-  if (!b.cmp_rows.empty()) add_columns(samples, kComparisonPrefix, b.cmp_rows, &b.cmp_has);
-  json j = status_json(id, label, b);
-  j["samples"] = std::move(samples);
-  add_progress(j, b);
-  j["comparison"] = comparison_json(b);
-  if (b.skipped > 0) j["skipped"] = b.skipped;
+  json j(json::value_t::object);
+  stream_event_into(*j.get_ptr<json::object_t*>(), id, label, b);
   return j;
+}
+
+const std::string& StreamEventWriter::write(const std::string& id, const std::string& label, const StreamBatch& b) {
+  if (!doc_.is_object()) doc_ = json::object();
+  stream_event_into(*doc_.get_ptr<json::object_t*>(), id, label, b);
+  text_.assign("data: ");
+  text_ += doc_.dump(-1, ' ', false, json::error_handler_t::replace);
+  text_ += "\n\n";
+  return text_;
 }
 
 json sweep_json(const SweepJobView& v) {

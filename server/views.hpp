@@ -23,6 +23,19 @@ json detail_json(const SessionView& v);   // GET /api/sessions/{id}
 // the lag, and the samples skipped.
 json stream_event_json(const std::string& id, const std::string& label, const StreamBatch& b);
 
+// A stream's event text, "data: <stream_event_json>\n\n", written over the
+// document of the stream's previous event: the keys, arrays and strings
+// already there are reused, so that an event costs almost no allocations
+// (what 1,000 streams at 30 events/s spent most of their time in).
+class StreamEventWriter {
+ public:
+  const std::string& write(const std::string& id, const std::string& label, const StreamBatch& b);
+
+ private:
+  json doc_;
+  std::string text_;
+};
+
 // A sweep job: id, status, runs done of total, its columns and axes, and the
 // rows from rows_from on.
 json sweep_json(const SweepJobView& v);

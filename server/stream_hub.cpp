@@ -1,0 +1,263 @@
+#include "server/stream_hub.hpp"
+
+#include <sys/socket.h>
+#include <sys/uio.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <functional>
+
+namespace usv::server {
+
+HubStream::End HubStream::wait_end() {
+  while (end.load() == End::kOpen) done.sleep_until(Clock::now() + std::chrono::seconds(1));
+  return end.load();
+}
+
+// One hub thread and the streams it writes. A session's streams all go to
+// the same thread (by its id), so that its followers share one encoding.
+struct StreamHub::Thread {
+  explicit Thread(std::atomic<bool>& stopping) : stopping(stopping), thread([this] { run(); }) {}
+  ~Thread() {
+    if (thread.joinable()) thread.join();
+  }
+
+  void add(std::shared_ptr<HubStream> s) {
+    {
+      std::lock_guard lock(m);
+      incoming.push_back(std::move(s));
+    }
+    wake.post();
+  }
+
+  void run();
+  void take_incoming();
+  // One event (or heartbeat) for `s` if it is due or its session changed.
+  void step(HubStream& s, Clock::time_point now);
+  std::shared_ptr<const Session::SharedEvent> make_event(HubStream& s, long long tick, std::uint64_t change);
+  // Writes what it can of `chunk` without blocking; false when the socket failed.
+  bool send_chunk(HubStream& s, std::string_view text, Clock::time_point now);
+  bool flush(HubStream& s, Clock::time_point now);
+  void finish(HubStream& s, HubStream::End how);
+
+  std::atomic<bool>& stopping;
+  std::mutex m;
+  std::vector<std::shared_ptr<HubStream>> incoming;  // guarded by m
+  std::vector<std::shared_ptr<HubStream>> streams;   // this thread's own
+  Session::Waiter wake;  // posted by add(), stop() and every change of a session with a stream here
+  std::atomic<std::uint64_t> sent{0}, encoded{0}, skipped{0}, dropped{0};
+  std::thread thread;  // last: starts once the rest exists
+};
+
+void StreamHub::Thread::run() {
+  while (true) {
+    take_incoming();
+    if (stopping.load()) {
+      for (auto& s : streams) finish(*s, HubStream::End::kCut);
+      streams.clear();
+      return;
+    }
+    const auto now = Clock::now();
+    auto earliest = now + std::chrono::milliseconds(50);
+    for (std::size_t i = 0; i < streams.size();) {
+      HubStream& s = *streams[i];
+      step(s, now);
+      if (s.end.load() != HubStream::End::kOpen) {
+        streams[i] = std::move(streams.back());
+        streams.pop_back();
+        continue;
+      }
+      earliest = std::min(earliest, s.next_event);
+      ++i;
+    }
+    wake.sleep_until(earliest);
+  }
+}
+
+void StreamHub::Thread::take_incoming() {
+  std::vector<std::shared_ptr<HubStream>> fresh;
+  {
+    std::lock_guard lock(m);
+    fresh.swap(incoming);
+  }
+  for (auto& s : fresh) {
+    s->session->attach(wake);
+    streams.push_back(std::move(s));
+  }
+}
+
+void StreamHub::Thread::finish(HubStream& s, HubStream::End how) {
+  s.session->detach(wake);
+  s.end = how;
+  s.done.post();
+}
+
+void StreamHub::Thread::step(HubStream& s, Clock::time_point now) {
+  Session& session = *s.session;
+  if (session.closed()) {  // deleted or reclaimed: the connection's thread ends the answer
+    finish(s, flush(s, now) && s.pending.empty() ? HubStream::End::kGone : HubStream::End::kCut);
+    return;
+  }
+  const std::uint64_t change = session.change_version();
+  const bool due = now + kHubSlack >= s.next_event;
+  if (!due && (change == s.seen_change || s.first)) return;  // a change is sent at once
+  const long long tick = (now.time_since_epoch() - s.phase) / s.period;
+  s.next_event = Clock::time_point((tick + 1) * s.period + s.phase);
+  if (!s.pending.empty()) {  // the socket is still full from before: skip, or give up on it
+    if (!flush(s, now)) return finish(s, HubStream::End::kCut);
+    if (!s.pending.empty()) {
+      if (now - s.last_progress > kSlowReaderTimeout) {
+        ++dropped;
+        return finish(s, HubStream::End::kCut);
+      }
+      ++skipped;
+      return;
+    }
+  }
+  const auto event = make_event(s, tick, change);
+  std::string_view text = event->text;
+  std::string first;
+  if (s.first) {
+    first = "retry: 1000\n" + event->text;
+    text = first;
+  } else if (text.empty() && now - s.last_write >= kHeartbeat) {
+    text = ": heartbeat\n\n";  // paused or diverged: nothing new to say
+  }
+  s.first = false;
+  s.seen_change = change;
+  s.cursor = event->last_k;
+  if (text.empty()) return;
+  if (!event->text.empty()) ++sent;
+  s.last_write = now;
+  if (!send_chunk(s, text, now)) finish(s, HubStream::End::kCut);
+}
+
+// The event `s` sends at `tick`: the one its session's other streams of the
+// same kind share when it comes from the same cursor (made here if no stream
+// of that tick made it yet), else its own, with rows up to where the shared
+// one ends so that it joins them at the next tick.
+std::shared_ptr<const Session::SharedEvent> StreamHub::Thread::make_event(HubStream& s, long long tick,
+                                                                          std::uint64_t change) {
+  Session& session = *s.session;
+  const std::int64_t period = s.period.count();
+  auto encode = [&](const StreamBatch& b) {
+    auto e = std::make_shared<Session::SharedEvent>();
+    e->period_ns = period;
+    e->max_rows = s.max_rows;
+    e->tick = tick;
+    e->change = change;
+    e->after_k = s.cursor;
+    e->last_k = b.last_k;
+    if (b.changed || change != s.seen_change) {
+      e->text = s.writer.write(session.id(), session.label(), b);
+      ++encoded;
+    }
+    return e;
+  };
+  auto shared = session.shared_event(period, s.max_rows, tick, change);
+  if (shared && shared->after_k == s.cursor) return shared;
+  if (!shared) {
+    const StreamBatch b = session.stream_batch(s.cursor, s.max_rows);
+    auto made = encode(b);
+    if (b.changed) session.store_shared_event(made);  // rows to share; a bare change is this stream's
+    return made;
+  }
+  const long long up_to = shared->last_k >= s.cursor ? shared->last_k : -1;
+  return encode(session.stream_batch(s.cursor, s.max_rows, up_to));
+}
+
+bool StreamHub::Thread::send_chunk(HubStream& s, std::string_view text, Clock::time_point now) {
+  char head[24];
+  const int n = std::snprintf(head, sizeof head, "%zx\r\n", text.size());
+  static constexpr char kTail[] = "\r\n";
+  iovec parts[3] = {{head, static_cast<std::size_t>(n)},
+                    {const_cast<char*>(text.data()), text.size()},
+                    {const_cast<char*>(kTail), 2}};
+  const std::size_t total = static_cast<std::size_t>(n) + text.size() + 2;
+  msghdr msg{};
+  msg.msg_iov = parts;
+  msg.msg_iovlen = 3;
+  ssize_t put = ::sendmsg(s.fd, &msg, MSG_DONTWAIT | MSG_NOSIGNAL);
+  if (put < 0) {
+    if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return false;
+    put = 0;
+  }
+  if (put > 0) s.last_progress = now;
+  if (static_cast<std::size_t>(put) < total) {  // keep the rest for later, in order
+    std::string rest;
+    rest.reserve(total - static_cast<std::size_t>(put));
+    rest.append(head, static_cast<std::size_t>(n)).append(text).append(kTail, 2);
+    s.pending = rest.substr(static_cast<std::size_t>(put));
+    if (put == 0 && s.last_progress < now - kSlowReaderTimeout) s.last_progress = now;  // a fresh stall starts now
+  }
+  return true;
+}
+
+bool StreamHub::Thread::flush(HubStream& s, Clock::time_point now) {
+  while (!s.pending.empty()) {
+    const ssize_t put = ::send(s.fd, s.pending.data(), s.pending.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (put < 0) return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR;
+    s.pending.erase(0, static_cast<std::size_t>(put));
+    s.last_progress = now;
+  }
+  return true;
+}
+
+StreamHub::StreamHub(std::size_t threads) {
+  for (std::size_t i = 0; i < std::max<std::size_t>(1, threads); ++i) threads_.push_back(std::make_unique<Thread>(stopping_));
+}
+
+StreamHub::~StreamHub() { stop(); }
+
+std::shared_ptr<HubStream> StreamHub::add(int fd, std::shared_ptr<Session> session, std::chrono::nanoseconds period,
+                                          std::size_t max_rows) {
+  auto s = std::make_shared<HubStream>();
+  s->fd = fd;
+  s->period = period;
+  const std::size_t h = std::hash<std::string>{}(session->id());
+  // The session's phase within the period: its streams are due together,
+  // different sessions' spread over the period.
+  s->phase = std::chrono::nanoseconds(static_cast<std::int64_t>(h % static_cast<std::size_t>(period.count())));
+  s->max_rows = max_rows;
+  s->session = std::move(session);
+  s->last_progress = Clock::now();
+  // A fixed send buffer (no autotuning): a reader that stops reading fills
+  // it within about a second of events, instead of after megabytes.
+  const int sndbuf = 128 * 1024;
+  ::setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
+  if (stopping_.load()) {
+    s->end = HubStream::End::kCut;
+    return s;
+  }
+  threads_[(h / 7) % threads_.size()]->add(s);
+  return s;
+}
+
+void StreamHub::stop() {
+  if (stopping_.exchange(true)) return;
+  for (auto& t : threads_) t->wake.post();
+  for (auto& t : threads_) {
+    if (t->thread.joinable()) t->thread.join();
+  }
+  for (auto& t : threads_) {  // streams added while it stopped
+    std::lock_guard lock(t->m);
+    for (auto& s : t->incoming) {
+      s->end = HubStream::End::kCut;
+      s->done.post();
+    }
+    t->incoming.clear();
+  }
+}
+
+StreamHub::Counters StreamHub::counters() const {
+  Counters c;
+  for (const auto& t : threads_) {
+    c.events_sent += t->sent.load();
+    c.events_encoded += t->encoded.load();
+    c.events_skipped += t->skipped.load();
+    c.dropped_slow += t->dropped.load();
+  }
+  return c;
+}
+
+}  // namespace usv::server

@@ -1,0 +1,85 @@
+// The stream hub: a few threads that write every open SSE stream's events
+// straight to its socket, never blocking on one. A thread a stream, each
+// waking 30 times a second to write its own event, spent most of the
+// server's time in wake-ups (docs/BENCHMARKS.md, "A lecture hall"); here a
+// hub thread wakes once for every stream due within a couple of
+// milliseconds, and a class that follows one run costs one encoding a tick.
+//
+// The connection's own thread hands the socket over once the response's
+// headers are out, then sleeps in wait_end() until the hub is done with it;
+// the hub writes HTTP/1.1 chunks, non-blocking. A client that cannot keep up
+// has its events skipped (its next event carries the rows since, decimated,
+// and says how many samples it missed once the ring dropped them) and is
+// dropped when its socket has not taken a byte for kSlowReaderTimeout.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "server/session.hpp"
+#include "server/views.hpp"
+
+namespace usv::server {
+
+inline constexpr auto kHeartbeat = std::chrono::seconds(1);  // a stream with nothing new says so this often
+inline constexpr auto kSlowReaderTimeout = std::chrono::seconds(2);
+inline constexpr auto kHubSlack = std::chrono::milliseconds(2);  // streams due this soon go out in one wake-up
+
+// One stream the hub writes.
+class HubStream {
+ public:
+  enum class End { kOpen, kGone, kCut };  // kGone: the session was removed (end the answer cleanly)
+  // Blocks until the hub is done with the stream's socket.
+  End wait_end();
+
+ private:
+  friend class StreamHub;
+  int fd = -1;
+  std::shared_ptr<Session> session;
+  std::chrono::nanoseconds period{}, phase{};
+  std::size_t max_rows = 1;
+  long long cursor = -1;  // newest sample sent
+  std::uint64_t seen_change = ~0ull;
+  Clock::time_point next_event{}, last_write{}, last_progress{};
+  bool first = true;
+  std::string pending;  // the part of a chunk the socket did not take yet
+  StreamEventWriter writer;
+  std::atomic<End> end{End::kOpen};
+  Session::Waiter done;
+};
+
+class StreamHub {
+ public:
+  explicit StreamHub(std::size_t threads = 2);
+  ~StreamHub();
+  StreamHub(const StreamHub&) = delete;
+  StreamHub& operator=(const StreamHub&) = delete;
+
+  // Takes over `fd`, a connected socket at the start of a chunked SSE body,
+  // for events of `session` at `period` with at most `max_rows` rows each.
+  std::shared_ptr<HubStream> add(int fd, std::shared_ptr<Session> session, std::chrono::nanoseconds period,
+                                 std::size_t max_rows);
+  // Ends every stream as cut and joins the threads; safe to call twice.
+  void stop();
+
+  struct Counters {
+    std::uint64_t events_sent = 0;     // data events written (each shared one once per stream)
+    std::uint64_t events_encoded = 0;  // documents encoded
+    std::uint64_t events_skipped = 0;  // events not sent to a stream whose socket was full
+    std::uint64_t dropped_slow = 0;    // streams cut for not reading
+  };
+  Counters counters() const;
+
+ private:
+  struct Thread;
+  std::vector<std::unique_ptr<Thread>> threads_;
+  std::atomic<bool> stopping_{false};
+};
+
+}  // namespace usv::server

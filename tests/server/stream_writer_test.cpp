@@ -1,0 +1,75 @@
+// The stream writer reuses one document from event to event; what it sends
+// must be, byte for byte, what a fresh stream_event_json would be, whatever
+// the events before it held (a comparison that came and went, a divergence,
+// skipped samples, fewer or more rows).
+#include <gtest/gtest.h>
+
+#include "server/session.hpp"
+#include "server/views.hpp"
+
+namespace usv::server {
+namespace {
+
+using namespace std::chrono_literals;
+
+std::string fresh(const Session& s, const StreamBatch& b) {
+  return "data: " + stream_event_json(s.id(), s.label(), b).dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
+}
+
+TEST(StreamEventWriterTest, ReusingItsDocumentSendsWhatAFreshBuildWould) {
+  const Clock::time_point t0 = Clock::time_point() + 1000s;
+  Session s("00112233aabbccdd", "tok", "a label", Params{}, t0);
+  StreamEventWriter w;
+  long long cursor = -1;
+  int checked = 0;
+  auto check = [&](std::size_t rows, const char* what) {
+    const StreamBatch b = s.stream_batch(cursor, rows);
+    EXPECT_EQ(w.write(s.id(), s.label(), b), fresh(s, b)) << what;
+    cursor = b.last_k;
+    ++checked;
+  };
+  auto at = t0;
+  auto step = [&](std::chrono::milliseconds d) { s.advance(at += d, 1000000); };
+
+  step(100ms);
+  check(9, "first event");
+  step(33ms);
+  check(9, "same shape");
+  step(33ms);
+  check(1, "fewer rows");
+  step(200ms);
+  check(50, "more rows");
+  ASSERT_TRUE(s.set_comparison(Overrides::unquantized()).empty());
+  step(33ms);
+  check(9, "a comparison appears");
+  step(33ms);
+  check(9, "comparison again");
+  ASSERT_TRUE(s.clear_comparison());
+  step(33ms);
+  check(9, "the comparison is gone: its columns and object too");
+  cursor = 0;
+  step(5000ms);  // the ring holds 4096 samples: a cursor at 0 has missed some
+  check(9, "skipped samples");
+  step(33ms);
+  check(9, "no skip again");
+  ASSERT_TRUE(s.patch_params([](Params& p) {
+                 p.dt = 0.01;  // unstable for the paper's gains, on reset
+                 return std::vector<ParamError>{};
+               }).empty());
+  ASSERT_EQ(s.control(Action::kReset, std::nullopt, at).http_status, 200);
+  for (int i = 0; i < 200 && s.view().status != SessionStatus::kDiverged; ++i) step(100ms);
+  ASSERT_EQ(s.view().status, SessionStatus::kDiverged);
+  check(9, "diverged, with a reason");
+  ASSERT_TRUE(s.patch_params([](Params& p) {
+                 p.dt = 0.001;
+                 return std::vector<ParamError>{};
+               }).empty());
+  ASSERT_EQ(s.control(Action::kReset, std::nullopt, at).http_status, 200);
+  step(33ms);
+  check(9, "running again: the reason is gone");
+  check(9, "nothing new");
+  EXPECT_EQ(checked, 12);
+}
+
+}  // namespace
+}  // namespace usv::server
