@@ -16,7 +16,7 @@ namespace {
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 7> kFlags = {{
+constexpr std::array<cli::Flag, 9> kFlags = {{
     {"host", "ADDR", "address to listen on (default 127.0.0.1)"},
     {"port", "N", "0..65535, 0 for any free port (default 8080)"},
     {"web", "DIR", "the dashboard's folder (default " USV_DEFAULT_WEB_DIR ")"},
@@ -24,11 +24,14 @@ constexpr std::array<cli::Flag, 7> kFlags = {{
     {"max-sessions", "N", "1..10000 (default 256)"},
     {"max-streams", "N", "1..4000 (default 256)"},
     {"idle-timeout", "S", "seconds before an unused session is reclaimed, 1..86400 (default 300)"},
+    {"server-id", "N", "0..255: the first two hex digits of every session and sweep id, for a proxy to route by (deploy/)"},
+    {"proxy", "ADDR", "the reverse proxy's address: its X-Forwarded-For names the client for per-client limits"},
 }};
 
 void print_help() {
   std::cout << "usage: usv-server [--host 127.0.0.1] [--port 8080] [--web DIR] [--lessons DIR] [--max-sessions N]\n"
-               "                  [--max-streams N] [--idle-timeout S] [--<key> <value> ...] [--config FILE.json]\n\n"
+               "                  [--max-streams N] [--idle-timeout S] [--server-id N] [--proxy ADDR]\n"
+               "                  [--<key> <value> ...] [--config FILE.json]\n\n"
                "Serves the dashboard and the API under /api; runs until SIGINT/SIGTERM.\n"
             << cli::flags_help(kFlags)
             << "\nParameters (the defaults of every new session; also keys of --config FILE.json):\n"
@@ -70,6 +73,10 @@ int main(int argc, char** argv) {
       options.max_streams = static_cast<std::size_t>(n);
     } else if (name == "idle-timeout" && whole(1, 86400)) {
       options.idle_timeout = std::chrono::seconds(n);
+    } else if (name == "server-id" && whole(0, 255)) {
+      options.server_id = static_cast<int>(n);
+    } else if (name == "proxy") {
+      options.proxy = value;
     }
   }
   if (!errors.empty()) return cli::report_usage_errors("usv-server", errors, "not started");

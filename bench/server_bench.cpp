@@ -1,6 +1,7 @@
 // What one stream event costs the server, piece by piece: the batch copied
 // out of the session (under its lock), the nlohmann-json document built from
-// it, and that document written as text. A session is stepped for one
+// it, that document written as text, and both as the stream hub does them
+// (the document of the previous event reused). Arg 1: with a comparison. A session is stepped for one
 // second first, so the batch is the default stream's (30 events/s, 250
 // samples/s: 9 rows of every streamed column).
 //
@@ -10,7 +11,6 @@
 #include "server/session.hpp"
 #include "server/stream_limits.hpp"
 #include "server/views.hpp"
-#include "io/io.hpp"
 
 namespace {
 
@@ -53,36 +53,20 @@ void BM_StreamEventDump(benchmark::State& state) {
   state.counters["bytes"] = static_cast<double>(bytes);
 }
 
+// What a stream hub sends: the same text, written over the document of the
+// stream's previous event (StreamEventWriter) instead of a fresh one.
+void BM_StreamEventWriter(benchmark::State& state) {
+  Fixture f(state.range(0) != 0);
+  const StreamBatch b = f.session.stream_batch(f.cursor, f.rows);
+  StreamEventWriter w;
+  for (auto _ : state) benchmark::DoNotOptimize(w.write(f.session.id(), f.session.label(), b).data());
+}
+
 }  // namespace
 
 BENCHMARK(BM_StreamBatch)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StreamEventJson)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_StreamEventDump)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_StreamEventWriter)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
-namespace {
-void BM_MetricsJsonDump(benchmark::State& state) {
-  Fixture f(false);
-  const StreamBatch b = f.session.stream_batch(f.cursor, f.rows);
-  for (auto _ : state) {
-    const std::string text = usv::io::metrics_to_json(b.metrics).dump();
-    benchmark::DoNotOptimize(text.data());
-  }
-}
-void BM_ColumnsJsonDump(benchmark::State& state) {
-  Fixture f(false);
-  const StreamBatch b = f.session.stream_batch(f.cursor, f.rows);
-  for (auto _ : state) {
-    json j = json::object();
-    for (std::size_t c = 0; c < kStreamColumns.size(); ++c) {
-      std::vector<double> col(b.rows.size());
-      for (std::size_t i = 0; i < b.rows.size(); ++i) col[i] = b.rows[i][c];
-      j[kStreamColumns[c].name] = col;
-    }
-    const std::string text = j.dump();
-    benchmark::DoNotOptimize(text.data());
-  }
-}
-}
-BENCHMARK(BM_MetricsJsonDump)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ColumnsJsonDump)->Unit(benchmark::kMicrosecond);
 BENCHMARK_MAIN();

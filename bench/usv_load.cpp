@@ -8,6 +8,11 @@
 //   4. stop:   SIGTERM with all C streams open, and the time to a clean exit.
 // Every loop is bounded in count and time; all traffic stays on 127.0.0.1.
 //
+// With --followers, the load phase's clients all stream one session (a class
+// watching the teacher's run) and the probes change that session. With
+// --slow-readers N, N more streams are opened with a small receive buffer
+// and never read: the server should drop them and the others not notice.
+//
 // With --compare, every session of the load phase holds a comparison lane
 // (the default, chi = 0): two loops stepped and streamed a session. With
 // --sweep-runs N, a batch sweep of N runs (chi from 0 to 0.05, 100 s each)
@@ -16,7 +21,10 @@
 //   build/bin/usv-load --server build/bin/usv-server --clients 200 --seconds 20 --churn 1000
 #include <signal.h>
 #include <spawn.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <sys/epoll.h>
+#include <sys/socket.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -121,6 +129,8 @@ struct Options {
   bool compare = false;  // the load phase's sessions each hold a comparison
   int sweep_runs = 0;     // a batch sweep of this many runs during the load window
   int client_threads = 2;  // threads the streaming clients share
+  bool followers = false;  // every client streams one session
+  int slow_readers = 0;    // streams opened and never read
 };
 
 struct Server {
@@ -137,7 +147,8 @@ Server start_server(const Options& o) {
   posix_spawn_file_actions_addclose(&fa, out[0]);
   // Room above the load for streams whose clients just left: a closed stream
   // holds its slot until the server notices (within ~50 ms).
-  const std::string streams = std::to_string(o.clients + 100), sessions = std::to_string(o.clients + 50);
+  const std::string streams = std::to_string(o.clients + o.slow_readers + 100),
+                    sessions = std::to_string(o.clients + o.slow_readers + 50);
   std::vector<std::string> args = {o.server, "--host", "127.0.0.1", "--port", "0",
                                    "--max-streams", streams, "--max-sessions", sessions};
   std::vector<char*> argv;
@@ -369,12 +380,19 @@ int run(const Options& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // let closed streams' workers return
     const ProcStats before = proc_stats(srv.pid);
     const auto t0 = Clock::now();
-    const int failures = churn_cycles(o.churn);
+    // In tenths, with the resident size after each: growth that levels off
+    // is the allocator's pools filling; growth that keeps its slope, a leak.
+    int failures = 0;
+    std::string curve;
+    for (int tenth = 0; tenth < 10; ++tenth) {
+      failures += churn_cycles(o.churn * (tenth + 1) / 10 - o.churn * tenth / 10);
+      curve += (curve.empty() ? "" : " ") + std::to_string(proc_stats(srv.pid).rss_kb / 1024);
+    }
     const double took = ms_since(t0);
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
     const ProcStats after = proc_stats(srv.pid);
-    std::printf("churn: %d cycles in %.0f ms, %d failed; threads %ld -> %ld; RSS %ld -> %ld KB\n", o.churn,
-                took, failures, before.threads, after.threads, before.rss_kb, after.rss_kb);
+    std::printf("churn: %d cycles in %.0f ms, %d failed; threads %ld -> %ld; RSS %ld -> %ld KB (MB after each tenth: %s)\n",
+                o.churn, took, failures, before.threads, after.threads, before.rss_kb, after.rss_kb, curve.c_str());
     if (failures > 0 || after.threads > before.threads) ok = false;
   }
 
@@ -431,11 +449,14 @@ int run(const Options& o) {
     for (const Session& s : sessions) control.Delete("/api/sessions/" + s.id, {{"Authorization", "Bearer " + s.token}});
   }
 
-  // Phase 3: C streaming clients, each on its own session.
+  // Phase 3: C streaming clients, each on its own session (or, with
+  // --followers, all of them on one: a class watching the teacher's run).
+  const ProcStats bare = proc_stats(srv.pid);
   std::vector<std::unique_ptr<Client>> clients;
+  const Session teacher = o.followers ? create(control, o.compare) : Session{};
   for (int i = 0; i < o.clients; ++i) {
     auto cl = std::make_unique<Client>();
-    cl->session = create(control, o.compare);
+    cl->session = o.followers ? teacher : create(control, o.compare);
     if (cl->session.id.empty()) {
       std::cerr << "usv-load: session " << i << " was refused\n";
       ok = false;
@@ -443,6 +464,8 @@ int run(const Options& o) {
     }
     clients.push_back(std::move(cl));
   }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const ProcStats with_sessions = proc_stats(srv.pid);
   std::atomic<bool> stop{false};
   std::mutex probe_mutex;
   std::vector<Client*> streaming;
@@ -457,7 +480,36 @@ int run(const Options& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   const long connected = std::count_if(clients.begin(), clients.end(), [](const auto& c) { return c->connected.load(); });
-  std::printf("load: %ld/%d streams connected\n", connected, o.clients);
+  const ProcStats with_streams = proc_stats(srv.pid);
+  const long n_sessions = o.followers ? 1 : o.clients;
+  std::printf("load: %ld/%d streams connected%s\n", connected, o.clients, o.followers ? ", all following one session" : "");
+  std::printf("  memory: RSS %ld KB bare, %ld KB with %ld sessions (%.0f KB each), %ld KB with %d streams (%.0f KB each)\n",
+              bare.rss_kb, with_sessions.rss_kb, n_sessions,
+              static_cast<double>(with_sessions.rss_kb - bare.rss_kb) / static_cast<double>(n_sessions),
+              with_streams.rss_kb, o.clients,
+              static_cast<double>(with_streams.rss_kb - with_sessions.rss_kb) / std::max(1, o.clients));
+  // Readers that stop reading: each opens a stream with a small receive
+  // buffer and never reads it. The server must skip, then drop them, and
+  // the others must not notice.
+  std::vector<int> slow_fds;
+  for (int i = 0; i < o.slow_readers; ++i) {
+    const Session s = o.followers ? teacher : create(control, o.compare);
+    const int fd = socket(AF_INET, SOCK_STREAM, 0);
+    const int rcvbuf = 4096;
+    setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(srv.port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    const std::string req = "GET /api/sessions/" + s.id + "/stream HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+    if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+        send(fd, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size())) {
+      slow_fds.push_back(fd);
+    } else {
+      close(fd);
+      ok = false;
+    }
+  }
   if (connected != o.clients) ok = false;
   // Measure a steady window: forget what came before it.
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
@@ -489,6 +541,7 @@ int run(const Options& o) {
   });
   // Parameter-change probes, spread over the window, each on another session.
   int probes_sent = 0;
+  std::vector<double> answer_ms;  // PATCH round trips
   httplib::Client probe("127.0.0.1", srv.port);
   probe.set_read_timeout(5, 0);
   const double probe_every_ms = o.seconds * 1000 / (o.probes + 1);
@@ -501,10 +554,12 @@ int run(const Options& o) {
     // The stream may carry it before the PATCH answer arrives, so arm the probe first.
     cl.probe_start_ns = static_cast<long long>(std::chrono::duration<double, std::nano>(Clock::now().time_since_epoch()).count());
     cl.target_version = cl.seen_version.load() + 1;
+    const auto asked = Clock::now();
     auto r = probe.Patch("/api/sessions/" + cl.session.id + "/params",
                          {{"Authorization", "Bearer " + cl.session.token}},
                          json{{"chi", chi}}.dump(), "application/json");
     if (r && r->status == 200) {
+      answer_ms.push_back(ms_since(asked));
       ++probes_sent;
     } else {
       cl.target_version = 0;
@@ -524,6 +579,8 @@ int run(const Options& o) {
   }
   const ProcStats end = proc_stats(srv.pid);
   const double self_cpu = (self_cpu_s() - self_start) / window_s;
+  json health_end;
+  if (auto r = control.Get("/api/health"); r && r->status == 200) health_end = json::parse(r->body);
 
   std::vector<double> gaps, probe_lat, rtf;
   for (auto& cl : clients) {
@@ -542,6 +599,19 @@ int run(const Options& o) {
   std::printf("  param change -> stream ms: p50 %.1f  p99 %.1f  max %.1f  (%zu of %d probes; target p99 < 50)\n",
               percentile(probe_lat, 50), percentile(probe_lat, 99), percentile(probe_lat, 100), probe_lat.size(),
               probes_sent);
+  std::printf("  PATCH answered ms: p50 %.1f  p99 %.1f  max %.1f  (target p99 < 50)\n", percentile(answer_ms, 50),
+              percentile(answer_ms, 99), percentile(answer_ms, 100));
+  if (health_end.contains("events")) {
+    const json& ev = health_end["events"];
+    std::printf("  server events since start: %lld sent, %lld encoded, %lld skipped, %lld streams dropped as slow; %lld streams open\n",
+                ev["sent"].get<long long>(), ev["encoded"].get<long long>(), ev["skipped"].get<long long>(),
+                ev["dropped_slow"].get<long long>(), health_end["streams"].get<long long>());
+    if (o.slow_readers > 0) {
+      std::printf("  slow readers: %d opened, %lld dropped (target: all, while the others keep their pace)\n",
+                  o.slow_readers, ev["dropped_slow"].get<long long>());
+      if (ev["dropped_slow"].get<long long>() < o.slow_readers) ok = false;
+    }
+  }
   std::printf("  real-time factor over the run: min %.3f  median %.3f  max %.3f\n", percentile(rtf, 0),
               percentile(rtf, 50), percentile(rtf, 100));
   std::printf("  server CPU %.0f%% of one core (%.2f%% per session); RSS %ld KB (%.0f KB per session); threads %ld\n",
@@ -576,6 +646,7 @@ int run(const Options& o) {
   if (!clean) ok = false;
   stop = true;
   stream_clients.stop();
+  for (int fd : slow_fds) close(fd);
   if (o.check) std::printf("%s\n", ok ? "usv-load: behaved" : "usv-load: FAILED");
   return o.check && !ok ? 1 : 0;
 }
@@ -604,11 +675,14 @@ int main(int argc, char** argv) {
       else if (a == "--compare") o.compare = true;
       else if (a == "--sweep-runs") o.sweep_runs = static_cast<int>(value(0, 100000));
       else if (a == "--client-threads") o.client_threads = static_cast<int>(value(1, 64));
+      else if (a == "--followers") o.followers = true;
+      else if (a == "--slow-readers") o.slow_readers = static_cast<int>(value(0, 1000));
       else throw std::invalid_argument("unknown flag " + a);
     } catch (const std::exception& e) {
       std::cerr << "usv-load: " << e.what()
                 << "\nusage: usv-load [--server PATH] [--clients N] [--seconds S] [--churn N] [--probes N]\n"
-                   "                [--frame-clients N] [--frame-requests N] [--compare] [--sweep-runs N] [--check]\n";
+                   "                [--frame-clients N] [--frame-requests N] [--compare] [--sweep-runs N]\n"
+                   "                [--followers] [--slow-readers N] [--client-threads N] [--check]\n";
       return 2;
     }
   }

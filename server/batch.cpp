@@ -83,7 +83,7 @@ SubmitResult BatchRunner::submit(std::vector<Params> runs, std::vector<std::vect
   }
   auto job = std::make_shared<Job>();
   do {
-    job->id = random_hex(8);
+    job->id = random_id(options_.id_prefix);
   } while (jobs_.count(job->id) != 0);
   job->token = random_hex(16);
   job->client = client;

@@ -31,6 +31,7 @@ struct BatchOptions {
   long long max_runs_per_job = 10000;
   std::chrono::seconds keep_finished{600};
   std::size_t max_finished = 16;     // the oldest finished job goes first beyond this
+  std::string id_prefix;             // of every job id: the server's id (random_id)
 };
 
 enum class JobStatus { kQueued, kRunning, kDone, kCancelled };

@@ -197,10 +197,34 @@ thread_local int Listener::current_socket_ = -1;
 
 struct HttpServer::Impl {
   explicit Impl(ServerOptions o)
-      : options(std::move(o)),
-        manager(ManagerOptions{options.max_sessions, options.idle_timeout}),
+      : options(with_prefixes(std::move(o))),
+        manager(ManagerOptions{options.max_sessions, options.idle_timeout, 200000, id_prefix(options)}),
         pacer(manager),
         batch(options.batch) {}
+
+  static std::string id_prefix(const ServerOptions& o) {
+    if (o.server_id < 0) return "";
+    char hex[3];
+    std::snprintf(hex, sizeof hex, "%02x", o.server_id & 0xff);
+    return hex;
+  }
+  static ServerOptions with_prefixes(ServerOptions o) {
+    o.batch.id_prefix = id_prefix(o);
+    return o;
+  }
+
+  // Who asked: the peer, or behind the configured proxy the last address
+  // of X-Forwarded-For (the one the proxy itself saw), so that per-client
+  // limits count the class's devices, not the proxy.
+  std::string client_of(const httplib::Request& req) const {
+    if (options.proxy.empty() || req.remote_addr != options.proxy) return req.remote_addr;
+    const std::string fwd = req.get_header_value("X-Forwarded-For");
+    const auto comma = fwd.rfind(',');
+    std::string last = comma == std::string::npos ? fwd : fwd.substr(comma + 1);
+    last.erase(0, last.find_first_not_of(' '));
+    last.erase(last.find_last_not_of(' ') + 1);
+    return last.empty() ? req.remote_addr : last;
+  }
 
   ServerOptions options;
   SessionManager manager;
@@ -329,7 +353,7 @@ void HttpServer::Impl::routes() {
     const double up = std::chrono::duration<double>(Clock::now() - started).count();
     const StreamHub::Counters c = hub.counters();
     send_json(res, 200, {{"status", "ok"}, {"sessions", manager.size()}, {"streams", streams.load()},
-                         {"uptime_s", up},
+                         {"uptime_s", up}, {"server_id", options.server_id < 0 ? json(nullptr) : json(options.server_id)},
                          {"events", {{"sent", c.events_sent}, {"encoded", c.events_encoded},
                                      {"skipped", c.events_skipped}, {"dropped_slow", c.dropped_slow}}}});
   });
@@ -630,7 +654,7 @@ void HttpServer::Impl::batch_routes() {
       values.push_back(std::move(v));
     }
     const SubmitResult sub = batch.submit(std::move(runs), std::move(values), compare, io::sweep_columns(keys, compare.has_value()),
-                                          axes_json, req.remote_addr);
+                                          axes_json, client_of(req));
     if (sub.id.empty()) return send_error(res, sub.http_status, sub.error);
     json answer = sweep_json(*batch.view(sub.id));
     answer["token"] = sub.token;

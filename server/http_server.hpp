@@ -38,6 +38,11 @@ struct ServerOptions {
   FrameFunction frame;  // optional
   BatchOptions batch;   // POST /api/sweeps
   std::size_t max_batch_runs = 2;        // POST /api/runs answered at once; beyond: 503
+  // Behind a reverse proxy (deploy/): this server's id, 0..255, the first two
+  // hex digits of every session and sweep id it makes (-1: none), and the
+  // proxy's address, whose X-Forwarded-For names the client (empty: none).
+  int server_id = -1;
+  std::string proxy;
   long long max_batch_samples = 2000000;  // samples of one run of /api/runs or /api/sweeps
 };
 

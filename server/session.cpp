@@ -35,6 +35,8 @@ std::optional<Action> parse_action(const std::string& text) {
   return std::nullopt;
 }
 
+std::string random_id(const std::string& prefix) { return prefix + random_hex((16 - prefix.size()) / 2); }
+
 std::string random_hex(std::size_t bytes) {
   std::random_device rd;  // libstdc++: the OS's generator (getrandom/urandom)
   static constexpr char kHex[] = "0123456789abcdef";

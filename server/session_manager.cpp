@@ -8,7 +8,7 @@ std::shared_ptr<Session> SessionManager::add(
   if (sessions_.size() >= options_.max_sessions) return nullptr;
   std::string id;
   do {
-    id = random_hex(8);
+    id = random_id(options_.id_prefix);
   } while (sessions_.count(id) != 0);
   auto s = make(id, random_hex(32));
   sessions_[id] = s;

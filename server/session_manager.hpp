@@ -20,6 +20,7 @@ struct ManagerOptions {
   std::size_t max_sessions = 256;
   std::chrono::seconds idle_timeout{300};
   long long max_steps_per_tick = 200000;
+  std::string id_prefix;  // of every session id: the server's id (random_id)
 };
 
 class SessionManager {

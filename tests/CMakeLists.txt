@@ -38,6 +38,16 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS server)
 add_test(NAME load.short COMMAND usv-load --server $<TARGET_FILE:usv-server>
          --clients 20 --seconds 3 --churn 200 --probes 10 --sweep-runs 64 --check)
 set_tests_properties(load.short PROPERTIES LABELS load TIMEOUT 120)
+# The same with a class of followers of one session and two readers that
+# never read (they must be dropped, and the followers keep real time).
+add_test(NAME load.followers_short COMMAND usv-load --server $<TARGET_FILE:usv-server>
+         --clients 50 --followers --seconds 4 --churn 200 --probes 10 --slow-readers 2 --frame-clients 0 --check)
+set_tests_properties(load.followers_short PROPERTIES LABELS load TIMEOUT 120)
+
+# deploy/nginx.conf with two servers behind Debian's nginx, on loopback.
+add_test(NAME deploy.nginx COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/nginx_test.sh $<TARGET_FILE:usv-server>
+         ${PROJECT_SOURCE_DIR}/deploy/nginx.conf)
+set_tests_properties(deploy.nginx PROPERTIES LABELS deploy TIMEOUT 180)
 
 # render tests link only the render library and GoogleTest.
 add_executable(picture_tests render/picture_test.cpp)

@@ -128,3 +128,44 @@ TEST(HalfCloseTest, AClientThatHalfClosesAfterItsRequestGetsTheAnswer) {
 
 }  // namespace
 }  // namespace usv::server
+
+namespace usv::server {
+namespace {
+
+using namespace std::chrono_literals;
+using namespace usv::server::testing;
+using nlohmann::json;
+
+// Behind a proxy (deploy/): ids carry the server's id, and the per-client
+// sweep limit counts the proxy's X-Forwarded-For client, not the proxy.
+TEST(ProxyTest, IdsCarryTheServerIdAndClientsAreForwardedOnesBehindTheProxy) {
+  ServerOptions o = test_options();
+  o.server_id = 171;  // ab
+  o.proxy = "127.0.0.1";
+  o.batch.workers = 1;
+  o.batch.max_jobs = 4;
+  o.batch.max_jobs_per_client = 1;
+  TestServer s(o);
+  const Created a = create_session(s);
+  EXPECT_EQ(a.id.size(), 16u);
+  EXPECT_EQ(a.id.rfind("ab", 0), 0u) << a.id;
+  EXPECT_EQ(health(s)["server_id"], 171);
+  const std::string job = R"({"axes": [{"key": "chi", "start": 0, "stop": 0.05, "count": 400}]})";
+  auto post = [&](const char* client) {
+    auto r = s.client().Post("/api/sweeps", {{"X-Forwarded-For", std::string("192.0.2.9, ") + client}}, job,
+                             "application/json");
+    return r ? std::make_pair(r->status, json::parse(r->body)) : std::make_pair(0, json());
+  };
+  const auto first = post("10.0.0.1");
+  ASSERT_EQ(first.first, 202);
+  EXPECT_EQ(first.second["id"].get<std::string>().rfind("ab", 0), 0u);
+  EXPECT_EQ(post("10.0.0.1").first, 429);  // the same device again
+  const auto other = post("10.0.0.2");     // another device behind the same proxy
+  EXPECT_EQ(other.first, 202);
+  for (const auto& j : {first.second, other.second}) {
+    s.client().Delete("/api/sweeps/" + j["id"].get<std::string>(), bearer(j["token"]));
+  }
+}
+
+}  // namespace
+}  // namespace usv::server
