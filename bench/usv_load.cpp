@@ -501,7 +501,8 @@ int run(const Options& o) {
     a.sin_family = AF_INET;
     a.sin_port = htons(static_cast<std::uint16_t>(srv.port));
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    const std::string req = "GET /api/sessions/" + s.id + "/stream HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+    // Every sample (2000 a second): big events, so that its socket fills within a second.
+    const std::string req = "GET /api/sessions/" + s.id + "/stream?samples_per_s=2000 HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
     if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
         send(fd, req.data(), req.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(req.size())) {
       slow_fds.push_back(fd);

@@ -5,7 +5,7 @@ repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 # Debian packages the build and the tests need.
 apt_packages=(g++ make cmake pkg-config libeigen3-dev libcpp-httplib-dev nlohmann-json3-dev
-              libosmesa6-dev libgtest-dev libbenchmark-dev libpng-dev libcurl4-openssl-dev nginx-core)
+              libosmesa6-dev libgtest-dev libbenchmark-dev libpng-dev libcurl4-openssl-dev)
 
 as_root() {
   if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi
@@ -20,6 +20,21 @@ install_missing() {
     echo "setup: installing ${missing[*]}"
     as_root apt-get update -qq
     as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  fi
+}
+
+# Debian's nginx for the deploy test (tests/deploy/nginx_test.sh runs its own
+# on loopback). Installed without starting the package's service: the test
+# needs only the binary, and a fresh machine should not start serving port 80.
+ensure_nginx() {
+  [ -x /usr/sbin/nginx ] && return
+  if [ -e /usr/sbin/policy-rc.d ]; then
+    install_missing nginx-core
+  else
+    printf '#!/bin/sh\nexit 101\n' | as_root tee /usr/sbin/policy-rc.d >/dev/null
+    as_root chmod +x /usr/sbin/policy-rc.d
+    install_missing nginx-core || { as_root rm -f /usr/sbin/policy-rc.d; return 1; }
+    as_root rm -f /usr/sbin/policy-rc.d
   fi
 }
 

@@ -27,7 +27,7 @@
 namespace usv::server {
 namespace {
 
-constexpr auto kWaitSlice = std::chrono::milliseconds(50);  // streams notice stop() this fast
+constexpr auto kWaitSlice = std::chrono::milliseconds(50);  // a sweep's event stream notices stop() this fast
 constexpr std::size_t kMaxLabel = 80;
 
 void send_json(httplib::Response& res, int status, const json& body) {

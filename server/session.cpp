@@ -449,26 +449,25 @@ void Session::close() {
 }
 
 std::shared_ptr<const Session::SharedEvent> Session::shared_event(std::int64_t period_ns, std::size_t max_rows,
-                                                                  long long tick, std::uint64_t change) const {
+                                                                  long long tick, std::uint64_t change,
+                                                                  long long after_k) const {
   std::lock_guard lock(events_m_);
+  std::shared_ptr<const SharedEvent> same_tick;
   for (const auto& e : shared_events_) {
-    if (e->period_ns == period_ns && e->max_rows == max_rows) {
-      return e->tick == tick && e->change == change ? e : nullptr;
-    }
+    if (e->period_ns != period_ns || e->max_rows != max_rows || e->tick != tick || e->change != change) continue;
+    if (e->after_k == after_k) return e;
+    if (!same_tick || e->last_k > same_tick->last_k) same_tick = e;
   }
-  return nullptr;
+  return same_tick;
 }
 
 void Session::store_shared_event(std::shared_ptr<const SharedEvent> e) const {
   std::lock_guard lock(events_m_);
-  for (auto& old : shared_events_) {
-    if (old->period_ns == e->period_ns && old->max_rows == e->max_rows) {
-      old = std::move(e);
-      return;
-    }
+  if (shared_events_.size() < kSharedEvents) {
+    shared_events_.push_back(std::move(e));
+    return;
   }
-  if (shared_events_.size() < 8) shared_events_.push_back(std::move(e));  // kinds of stream are few
-  else shared_events_.front() = std::move(e);
+  shared_events_[next_shared_++ % kSharedEvents] = std::move(e);  // the oldest goes
 }
 
 Session::FrameState Session::frame_state() const {

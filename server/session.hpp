@@ -9,7 +9,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -177,9 +176,11 @@ class Session {
   void close();
   bool closed() const { return closed_.load(); }
 
-  // The stream event made last for one kind of stream (a rate and a size),
-  // shared by every stream of the session that is due at the same tick from
-  // the same cursor: a class following one run costs one encoding a tick.
+  // The stream events made last, shared by every stream of the session of
+  // the same kind (a rate and a size) that is due at the same tick from the
+  // same cursor: a class following one run costs one encoding a tick. A
+  // change between two ticks splits a class in two (those sent before it,
+  // those after); each half shares its own event.
   struct SharedEvent {
     std::int64_t period_ns = 0;
     std::size_t max_rows = 0;
@@ -188,9 +189,11 @@ class Session {
     long long after_k = -1, last_k = -1;  // it carries the rows (after_k, last_k]
     std::string text;             // "data: ...\n\n"
   };
-  // The event for (period, max_rows) made at `tick` and `change`, or null.
+  // The event for (period, max_rows) made at `tick` and `change` from
+  // `after_k`; failing that, the one of that tick and change that reaches
+  // furthest (a stream joins it with rows up to its end); else null.
   std::shared_ptr<const SharedEvent> shared_event(std::int64_t period_ns, std::size_t max_rows, long long tick,
-                                                  std::uint64_t change) const;
+                                                  std::uint64_t change, long long after_k) const;
   void store_shared_event(std::shared_ptr<const SharedEvent> e) const;
 
   // The current sample, the parameters in force and the trail's headings
@@ -226,7 +229,9 @@ class Session {
   std::atomic<bool> closed_{false};
 
   mutable std::mutex events_m_;
-  mutable std::vector<std::shared_ptr<const SharedEvent>> shared_events_;  // one per kind of stream
+  static constexpr std::size_t kSharedEvents = 8;  // kinds of stream and cursors of one tick are few
+  mutable std::vector<std::shared_ptr<const SharedEvent>> shared_events_;
+  mutable std::size_t next_shared_ = 0;
 
   mutable std::mutex m_;
   mutable std::mutex waiters_m_;

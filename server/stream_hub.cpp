@@ -154,16 +154,16 @@ std::shared_ptr<const Session::SharedEvent> StreamHub::Thread::make_event(HubStr
     }
     return e;
   };
-  auto shared = session.shared_event(period, s.max_rows, tick, change);
+  auto shared = session.shared_event(period, s.max_rows, tick, change, s.cursor);
   if (shared && shared->after_k == s.cursor) return shared;
-  if (!shared) {
-    const StreamBatch b = session.stream_batch(s.cursor, s.max_rows);
-    auto made = encode(b);
-    if (b.changed) session.store_shared_event(made);  // rows to share; a bare change is this stream's
-    return made;
-  }
-  const long long up_to = shared->last_k >= s.cursor ? shared->last_k : -1;
-  return encode(session.stream_batch(s.cursor, s.max_rows, up_to));
+  // None from this cursor: make it (to the end of this tick's furthest one,
+  // if there is one, so that this stream joins the others from the next
+  // tick), and share it with the streams at the same cursor.
+  const long long up_to = shared && shared->last_k >= s.cursor ? shared->last_k : -1;
+  const StreamBatch b = session.stream_batch(s.cursor, s.max_rows, up_to);
+  auto made = encode(b);
+  if (b.changed) session.store_shared_event(made);  // rows to share; a bare change is this stream's
+  return made;
 }
 
 bool StreamHub::Thread::send_chunk(HubStream& s, std::string_view text, Clock::time_point now) {
