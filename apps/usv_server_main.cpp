@@ -1,5 +1,6 @@
 // usv-server: runs the quantized heading loop in real time for every browser
 // page and streams its state as Server-Sent Events.
+#include <malloc.h>
 #include <signal.h>
 
 #include <array>
@@ -41,6 +42,12 @@ void print_help() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Two malloc arenas, not glibc's eight a core: every connection is a
+  // thread, and with an arena each the resident size crept up by half a
+  // kilobyte a connection over 10,000 connect/disconnect cycles (flat with
+  // two), while 1,000 streams ran no slower (docs/BENCHMARKS.md). Before
+  // any thread exists.
+  mallopt(M_ARENA_MAX, 2);
   const cli::Parsed args = cli::parse(argc, argv, kFlags);
   if (args.help) {
     print_help();

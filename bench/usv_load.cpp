@@ -324,6 +324,11 @@ class StreamClients {
                           (events[i].events & (EPOLLERR | EPOLLHUP) ? CURL_CSELECT_ERR : 0);
         curl_multi_socket_action(loop.multi, events[i].data.fd, flags, &running);
       }
+      // With many clients, let a few milliseconds of events gather before
+      // the next wake-up: a wake-up an event made the load program cost
+      // half a core at 1,000 clients. Arrival times are then read to within
+      // kBatch (every gap it measures can be off by that much).
+      if (clients.size() >= kBatchFrom) std::this_thread::sleep_for(kBatch);
     }
     for (CURL* e : easies) {
       curl_multi_remove_handle(loop.multi, e);
@@ -333,6 +338,8 @@ class StreamClients {
     close(loop.epoll_fd);
   }
 
+  static constexpr std::size_t kBatchFrom = 100;  // clients a thread
+  static constexpr auto kBatch = std::chrono::milliseconds(2);
   std::atomic<bool> stop_{false};
   std::vector<std::thread> threads_;
 };
