@@ -1,5 +1,7 @@
 #include "io/io.hpp"
 
+#include <array>
+
 #include "render/picture.hpp"
 #include "sim/sensitivity.hpp"
 
@@ -169,8 +171,8 @@ json schema_to_json(const Params& defaults) {
 }
 
 json metrics_to_json(const Metrics& m) {
-  json j(json::value_t::object);
-  metrics_into(*j.get_ptr<json::object_t*>(), m);
+  json j;
+  metrics_into(as_object(j), m);
   return j;
 }
 
@@ -195,26 +197,28 @@ void metrics_into(json::object_t& o, const Metrics& m) {
   slot(o, "lemma2_bound") = m.lemma2_bound;
   slot(o, "duration_s") = m.duration_s;
   // What each channel costs in bits (docs/MODEL.md, section 9): totals, per
-  // second over the run, and over its last second.
-  struct Channel {
-    const ChannelStats* c;
-    const char* keys[6];
-  };
-  const Channel channels[] = {
-      {&m.q_psi, {"bits_fixed_q_psi", "bits_delta_q_psi", "bits_per_s_fixed_q_psi", "bits_per_s_delta_q_psi",
-                  "bits_last_s_fixed_q_psi", "bits_last_s_delta_q_psi"}},
-      {&m.q_r, {"bits_fixed_q_r", "bits_delta_q_r", "bits_per_s_fixed_q_r", "bits_per_s_delta_q_r",
-                "bits_last_s_fixed_q_r", "bits_last_s_delta_q_r"}},
-      {&m.q_tau, {"bits_fixed_q_tau", "bits_delta_q_tau", "bits_per_s_fixed_q_tau", "bits_per_s_delta_q_tau",
-                  "bits_last_s_fixed_q_tau", "bits_last_s_delta_q_tau"}}};
+  // second over the run, and over its last second. The keys are made once:
+  // a stream event carries this object 30 times a second per client.
+  static constexpr const char* kChannels[] = {"q_psi", "q_r", "q_tau"};
+  static constexpr const char* kKinds[] = {"bits_fixed_",        "bits_delta_",       "bits_per_s_fixed_",
+                                           "bits_per_s_delta_",  "bits_last_s_fixed_", "bits_last_s_delta_"};
+  static const auto keys = [] {
+    std::array<std::array<std::string, 6>, 3> k;
+    for (std::size_t c = 0; c < 3; ++c) {
+      for (std::size_t i = 0; i < 6; ++i) k[c][i] = std::string(kKinds[i]) + kChannels[c];
+    }
+    return k;
+  }();
+  const ChannelStats* stats[] = {&m.q_psi, &m.q_r, &m.q_tau};
   auto per_s = [&](long long bits) { return m.duration_s > 0 ? static_cast<double>(bits) / m.duration_s : 0.0; };
-  for (const Channel& ch : channels) {
-    slot(o, ch.keys[0]) = ch.c->bits_fixed;
-    slot(o, ch.keys[1]) = ch.c->bits_delta;
-    slot(o, ch.keys[2]) = per_s(ch.c->bits_fixed);
-    slot(o, ch.keys[3]) = per_s(ch.c->bits_delta);
-    slot(o, ch.keys[4]) = ch.c->bits_fixed_last_s;
-    slot(o, ch.keys[5]) = ch.c->bits_delta_last_s;
+  for (std::size_t c = 0; c < 3; ++c) {
+    const ChannelStats& ch = *stats[c];
+    slot(o, keys[c][0]) = ch.bits_fixed;
+    slot(o, keys[c][1]) = ch.bits_delta;
+    slot(o, keys[c][2]) = per_s(ch.bits_fixed);
+    slot(o, keys[c][3]) = per_s(ch.bits_delta);
+    slot(o, keys[c][4]) = ch.bits_fixed_last_s;
+    slot(o, keys[c][5]) = ch.bits_delta_last_s;
   }
 }
 

@@ -71,6 +71,11 @@ inline json& slot(json::object_t& o, std::string_view key) {
   const auto it = o.find(key);
   return it != o.end() ? it->second : o.emplace(std::string(key), nullptr).first->second;
 }
+// `j` as an object (made one, empty, when it is not), to fill with slot().
+inline json::object_t& as_object(json& j) {
+  if (!j.is_object()) j = json::object();
+  return *j.get_ptr<json::object_t*>();
+}
 // Sets a JSON value to `s`, reusing its buffer when it is a string already.
 inline void set_string(json& j, std::string_view s) {
   if (auto* p = j.get_ptr<std::string*>()) p->assign(s);

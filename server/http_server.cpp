@@ -78,7 +78,9 @@ class ConnectionStream final : public httplib::Stream {
   ConnectionStream(int sock, int read_timeout_ms, int write_timeout_ms)
       : sock_(sock), read_timeout_ms_(read_timeout_ms), write_timeout_ms_(write_timeout_ms) {}
 
-  bool is_readable() const override { return buffered() > 0 || wait(POLLIN, read_timeout_ms_); }
+  bool is_readable() const override { return readable_within(read_timeout_ms_); }
+  // Bytes to read (read ahead, or on the socket) within `timeout_ms`.
+  bool readable_within(int timeout_ms) const { return buffered() > 0 || wait(POLLIN, timeout_ms); }
   bool is_writable() const override { return wait(POLLOUT, write_timeout_ms_); }
   ssize_t read(char* ptr, std::size_t size) override {
     if (buffered() == 0) {  // the request parser reads a byte at a time: read ahead
@@ -176,13 +178,9 @@ class Listener : public httplib::Server {
   }
   // Waits (in slices, to notice a stop) for the next request's first bytes.
   bool next_request(const ConnectionStream& strm) const {
-    if (strm.buffered() > 0) return true;
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(keep_alive_timeout_sec_);
     while (svr_sock_.load() != INVALID_SOCKET) {
-      pollfd p{strm.socket(), POLLIN, 0};
-      const int n = ::poll(&p, 1, 100);
-      if (n > 0) return true;
-      if (n < 0 && errno != EINTR) return false;
+      if (strm.readable_within(100)) return true;
       if (std::chrono::steady_clock::now() >= until) return false;
     }
     return false;
@@ -198,7 +196,9 @@ thread_local int Listener::current_socket_ = -1;
 struct HttpServer::Impl {
   explicit Impl(ServerOptions o)
       : options(with_prefixes(std::move(o))),
-        manager(ManagerOptions{options.max_sessions, options.idle_timeout, 200000, id_prefix(options)}),
+        manager(ManagerOptions{.max_sessions = options.max_sessions,
+                               .idle_timeout = options.idle_timeout,
+                               .id_prefix = options.batch.id_prefix}),
         pacer(manager),
         batch(options.batch) {}
 
@@ -822,7 +822,6 @@ void HttpServer::stop() {
   m.pacer.stop();
   m.batch.stop();
   m.hub.stop();  // every stream's connection thread returns
-  m.manager.wake_all();
   m.http.stop();
 }
 

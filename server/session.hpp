@@ -157,8 +157,8 @@ class Session {
   // What a stream hub thread sleeps on between its events: a semaphore, so
   // that the hub and the pacer never queue on the session's lock to wake
   // up, and a sleep costs one futex call (a condition variable's lock costs
-  // a second one on every wake-up). A change, close() and wake_all() post
-  // to every waiter attached (once per attachment).
+  // a second one on every wake-up). A change and close() post to every
+  // waiter attached (once per attachment).
   struct Waiter {
     Waiter();
     ~Waiter();
@@ -171,7 +171,6 @@ class Session {
   void attach(Waiter& w) const;
   void detach(Waiter& w) const;
   std::uint64_t change_version() const { return change_version_.load(); }
-  void wake_all() const;
   // Removed from its manager (deleted or reclaimed): its streams end.
   void close();
   bool closed() const { return closed_.load(); }
@@ -215,6 +214,7 @@ class Session {
   void copy_status_locked(SessionStatusView& v) const;
   void record_latest();
   void changed();  // bumps the change version and wakes the streams
+  void wake_all() const;  // posts to every attached waiter
   void step_locked();  // one sample of both loops; the status follows them
   // Every change goes through here, the session's own and an experiment's:
   // the event's effect on the loops (apply_sample_event) and on the rings,

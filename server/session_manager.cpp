@@ -81,10 +81,6 @@ void SessionManager::tick(Clock::time_point now) {
   }
 }
 
-void SessionManager::wake_all() const {
-  for (const auto& s : list()) s->wake_all();
-}
-
 void SessionManager::reclaim_idle(Clock::time_point now) {
   std::vector<std::shared_ptr<Session>> gone;
   {

@@ -47,7 +47,6 @@ class SessionManager {
   // `now` reclaims the sessions idle for longer than idle_timeout.
   void tick(Clock::time_point now);
 
-  void wake_all() const;  // wakes every stream waiting on a session
 
  private:
   void reclaim_idle(Clock::time_point now);

@@ -35,7 +35,8 @@ struct StreamHub::Thread {
   // One event (or heartbeat) for `s` if it is due or its session changed.
   void step(HubStream& s, Clock::time_point now);
   std::shared_ptr<const Session::SharedEvent> make_event(HubStream& s, long long tick, std::uint64_t change);
-  // Writes what it can of `chunk` without blocking; false when the socket failed.
+  // Writes what it can of `text` as one chunk without blocking, keeping the
+  // rest in `pending`; false when the socket failed.
   bool send_chunk(HubStream& s, std::string_view text, Clock::time_point now);
   bool flush(HubStream& s, Clock::time_point now);
   void finish(HubStream& s, HubStream::End how);
@@ -103,16 +104,14 @@ void StreamHub::Thread::step(HubStream& s, Clock::time_point now) {
   if (!due && (change == s.seen_change || s.first)) return;  // a change is sent at once
   const long long tick = (now.time_since_epoch() - s.phase) / s.period;
   s.next_event = Clock::time_point((tick + 1) * s.period + s.phase);
+  if (!flush(s, now)) return finish(s, HubStream::End::kCut);
   if (!s.pending.empty()) {  // the socket is still full from before: skip, or give up on it
-    if (!flush(s, now)) return finish(s, HubStream::End::kCut);
-    if (!s.pending.empty()) {
-      if (now - s.last_progress > kSlowReaderTimeout) {
-        ++dropped;
-        return finish(s, HubStream::End::kCut);
-      }
-      ++skipped;
-      return;
+    if (now - s.last_progress > kSlowReaderTimeout) {
+      ++dropped;
+      return finish(s, HubStream::End::kCut);
     }
+    ++skipped;
+    return;
   }
   const auto event = make_event(s, tick, change);
   std::string_view text = event->text;
@@ -184,11 +183,8 @@ bool StreamHub::Thread::send_chunk(HubStream& s, std::string_view text, Clock::t
   }
   if (put > 0) s.last_progress = now;
   if (static_cast<std::size_t>(put) < total) {  // keep the rest for later, in order
-    std::string rest;
-    rest.reserve(total - static_cast<std::size_t>(put));
-    rest.append(head, static_cast<std::size_t>(n)).append(text).append(kTail, 2);
-    s.pending = rest.substr(static_cast<std::size_t>(put));
-    if (put == 0 && s.last_progress < now - kSlowReaderTimeout) s.last_progress = now;  // a fresh stall starts now
+    s.pending.assign(head, static_cast<std::size_t>(n)).append(text).append(kTail, 2);
+    s.pending.erase(0, static_cast<std::size_t>(put));
   }
   return true;
 }

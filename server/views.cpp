@@ -24,6 +24,7 @@ json pending_json(const Params& in_force, const Params& requested) {
   return pending;
 }
 
+using io::as_object;
 using io::slot;
 
 void erase_key(json::object_t& o, std::string_view key) {
@@ -37,14 +38,11 @@ void comparison_into(json& j, const SessionStatusView& v) {
     return;
   }
   const ComparisonStatus& c = *v.comparison;
-  if (!j.is_object()) j = json::object();
-  json::object_t& o = *j.get_ptr<json::object_t*>();
+  json::object_t& o = as_object(j);
   slot(o, "overrides") = io::overrides_to_json(c.overrides);
   io::set_string(slot(o, "status"), c.status == RunStatus::kDiverged ? "diverged" : "running");
   slot(o, "from_k") = c.from_k;
-  json& metrics = slot(o, "metrics");
-  if (!metrics.is_object()) metrics = json::object();
-  io::metrics_into(*metrics.get_ptr<json::object_t*>(), c.metrics);
+  io::metrics_into(as_object(slot(o, "metrics")), c.metrics);
   if (c.status == RunStatus::kDiverged) io::set_string(slot(o, "reason"), c.reason);
   else erase_key(o, "reason");
 }
@@ -57,14 +55,12 @@ json comparison_json(const SessionStatusView& v) {
 
 // How the run is going: its metrics and how far it is behind real time.
 void progress_into(json::object_t& o, const SessionStatusView& v) {
-  json& metrics = slot(o, "metrics");
-  if (!metrics.is_object()) metrics = json::object();
-  io::metrics_into(*metrics.get_ptr<json::object_t*>(), v.metrics);
+  io::metrics_into(as_object(slot(o, "metrics")), v.metrics);
   slot(o, "lag_s") = v.lag_s;
   slot(o, "resyncs") = v.resyncs;
 }
 
-void add_progress(json& j, const SessionStatusView& v) { progress_into(*j.get_ptr<json::object_t*>(), v); }
+void add_progress(json& j, const SessionStatusView& v) { progress_into(as_object(j), v); }
 
 void status_into(json::object_t& o, const std::string& id, const std::string& label, const SessionStatusView& v) {
   io::set_string(slot(o, "id"), id);
@@ -87,8 +83,8 @@ void status_into(json::object_t& o, const std::string& id, const std::string& la
 }  // namespace
 
 json status_json(const std::string& id, const std::string& label, const SessionStatusView& v) {
-  json j(json::value_t::object);
-  status_into(*j.get_ptr<json::object_t*>(), id, label, v);
+  json j;
+  status_into(as_object(j), id, label, v);
   return j;
 }
 
@@ -145,9 +141,7 @@ void columns_into(json::object_t& samples, std::string_view prefix, const std::v
 
 void stream_event_into(json::object_t& o, const std::string& id, const std::string& label, const StreamBatch& b) {
   status_into(o, id, label, b);
-  json& samples = slot(o, "samples");
-  if (!samples.is_object()) samples = json::object();
-  json::object_t& columns = *samples.get_ptr<json::object_t*>();
+  json::object_t& columns = as_object(slot(o, "samples"));
   slot(columns, "k") = b.ks;
   columns_into(columns, "", b.rows);
   if (!b.cmp_rows.empty()) {
@@ -168,14 +162,13 @@ void stream_event_into(json::object_t& o, const std::string& id, const std::stri
 }  // namespace
 
 json stream_event_json(const std::string& id, const std::string& label, const StreamBatch& b) {
-  json j(json::value_t::object);
-  stream_event_into(*j.get_ptr<json::object_t*>(), id, label, b);
+  json j;
+  stream_event_into(as_object(j), id, label, b);
   return j;
 }
 
 const std::string& StreamEventWriter::write(const std::string& id, const std::string& label, const StreamBatch& b) {
-  if (!doc_.is_object()) doc_ = json::object();
-  stream_event_into(*doc_.get_ptr<json::object_t*>(), id, label, b);
+  stream_event_into(as_object(doc_), id, label, b);
   text_.assign("data: ");
   text_ += doc_.dump(-1, ' ', false, json::error_handler_t::replace);
   text_ += "\n\n";

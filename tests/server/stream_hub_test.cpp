@@ -1,7 +1,7 @@
 // The stream hub over HTTP: followers of one session share one encoding a
 // tick; a client that stops reading is skipped, then dropped, and never
 // delays another stream; a client that half-closes after its request still
-// gets the answer.
+// gets the answer; behind a proxy, ids and clients.
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
@@ -125,16 +125,6 @@ TEST(HalfCloseTest, AClientThatHalfClosesAfterItsRequestGetsTheAnswer) {
     EXPECT_NE(answer.find("\"status\":\"ok\""), std::string::npos);
   }
 }
-
-}  // namespace
-}  // namespace usv::server
-
-namespace usv::server {
-namespace {
-
-using namespace std::chrono_literals;
-using namespace usv::server::testing;
-using nlohmann::json;
 
 // Behind a proxy (deploy/): ids carry the server's id, and the per-client
 // sweep limit counts the proxy's X-Forwarded-For client, not the proxy.

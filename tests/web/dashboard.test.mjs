@@ -53,6 +53,12 @@ async function openPage(url, viewport = { width: 1280, height: 720 }) {
   return { page, errors };
 }
 
+// Clicks what downloads a file and answers the file's text.
+async function downloaded(page, selector) {
+  const [dl] = await Promise.all([page.waitForEvent('download'), page.click(selector)]);
+  return (await (await dl.createReadStream()).toArray()).join('');
+}
+
 const simTime = async (page) => Number(await page.textContent('#sim-time'));
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const getSession = async (id) => (await fetch(`${base}/api/sessions/${id}`)).json();
@@ -482,8 +488,7 @@ describe('dashboard', () => {
     assert.equal(table[0].cells[4], '11,854');  // the paper's printed counts, beside the measured ones
     assert.equal(table[1].cells[4], '1,463');
     // A figure's data downloads as CSV.
-    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#paper-figures [data-csv="heading"]')]);
-    const csv = (await (await dl.createReadStream()).toArray()).join('');
+    const csv = await downloaded(page, '#paper-figures [data-csv="heading"]');
     assert.match(csv, /^t,psi,psi_d\n0,[-0-9.e]+,0\n/);  // min and max per bucket, from t = 0
     assert.equal(csv.trim().split('\n').length, 2001);      // 2000 points and the header
     assert.deepEqual(errors, []);
@@ -549,8 +554,7 @@ describe('dashboard', () => {
     await page.fill('#param-c1', '2.5');
     await page.press('#param-c1', 'Enter');
     await page.waitForFunction(() => window.__usv.params.c1 === 2.5);
-    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#btn-download-experiment')]);
-    const x = JSON.parse((await (await dl.createReadStream()).toArray()).join(''));
+    const x = JSON.parse(await downloaded(page, '#btn-download-experiment'));
     assert.equal(x.version, 1);
     assert.ok(x.events.some((e) => e.params && e.params.c1 === 2.5), 'the change is on the timeline');
     assert.ok(x.end_k > 0);
