@@ -461,9 +461,11 @@ int run(const Options& o) {
   const ProcStats bare = proc_stats(srv.pid);
   std::vector<std::unique_ptr<Client>> clients;
   const Session teacher = o.followers ? create(control, o.compare) : Session{};
+  // The session a new stream watches: the teacher's, or a new one of its own.
+  auto session_to_watch = [&] { return o.followers ? teacher : create(control, o.compare); };
   for (int i = 0; i < o.clients; ++i) {
     auto cl = std::make_unique<Client>();
-    cl->session = o.followers ? teacher : create(control, o.compare);
+    cl->session = session_to_watch();
     if (cl->session.id.empty()) {
       std::cerr << "usv-load: session " << i << " was refused\n";
       ok = false;
@@ -500,7 +502,7 @@ int run(const Options& o) {
   // the others must not notice.
   std::vector<int> slow_fds;
   for (int i = 0; i < o.slow_readers; ++i) {
-    const Session s = o.followers ? teacher : create(control, o.compare);
+    const Session s = session_to_watch();
     const int fd = socket(AF_INET, SOCK_STREAM, 0);
     const int rcvbuf = 4096;
     setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
