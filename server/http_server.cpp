@@ -1,17 +1,8 @@
-// Routes of the HTTP API. The only file that includes httplib.h.
+// Routes of the HTTP API, over the server's own transport (server/http_transport.hpp).
 #include "server/http_server.hpp"
 
-#include <httplib.h>
-
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <poll.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <atomic>
-#include <cerrno>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -19,8 +10,10 @@
 #include "io/io.hpp"
 #include "io/trajectory.hpp"
 #include "sim/sweep.hpp"
+#include "server/http_transport.hpp"
 #include "server/pacer.hpp"
 #include "server/stream_hub.hpp"
+#include "server/static_files.hpp"
 #include "server/stream_limits.hpp"
 #include "server/views.hpp"
 
@@ -30,24 +23,24 @@ namespace {
 constexpr auto kWaitSlice = std::chrono::milliseconds(50);  // a sweep's event stream notices stop() this fast
 constexpr std::size_t kMaxLabel = 80;
 
-void send_json(httplib::Response& res, int status, const json& body) {
+void send_json(http::Response& res, int status, const json& body) {
   res.status = status;
   res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
 }
 
-void send_error(httplib::Response& res, int status, const std::string& message,
+void send_error(http::Response& res, int status, const std::string& message,
                 const std::string& key = "") {
   json body = {{"error", message}};
   if (!key.empty()) body["key"] = key;
   send_json(res, status, body);
 }
 
-void send_param_errors(httplib::Response& res, const std::vector<ParamError>& errors) {
+void send_param_errors(http::Response& res, const std::vector<ParamError>& errors) {
   send_json(res, 400, io::errors_to_json(errors));
 }
 
 // A whole-number query parameter in [lo, hi], or `fallback` when absent.
-bool query_int(const httplib::Request& req, const char* name, int lo, int hi, int fallback,
+bool query_int(const http::Request& req, const char* name, int lo, int hi, int fallback,
                int& out, std::string& error) {
   out = fallback;
   if (!req.has_param(name)) return true;
@@ -66,130 +59,19 @@ bool query_int(const httplib::Request& req, const char* name, int lo, int hi, in
   return false;
 }
 
-// A connection's socket as httplib's request code reads and writes it. Ours,
-// not the library's SocketStream, for two reasons: the stream hub needs the
-// socket of a stream's connection (the library never shows it to a route),
-// and Debian's 0.11.4 checks, before every write, that the peer has not
-// closed its side (a recv(MSG_PEEK) that reads EOF), so a client that sends
-// its request and then half-closes (`nc -N`, many scripts) got no answer. A
-// half-closed peer can still read: here a write waits only for room.
-class ConnectionStream final : public httplib::Stream {
- public:
-  ConnectionStream(int sock, int read_timeout_ms, int write_timeout_ms)
-      : sock_(sock), read_timeout_ms_(read_timeout_ms), write_timeout_ms_(write_timeout_ms) {}
-
-  bool is_readable() const override { return readable_within(read_timeout_ms_); }
-  // Bytes to read (read ahead, or on the socket) within `timeout_ms`.
-  bool readable_within(int timeout_ms) const { return buffered() > 0 || wait(POLLIN, timeout_ms); }
-  bool is_writable() const override { return wait(POLLOUT, write_timeout_ms_); }
-  ssize_t read(char* ptr, std::size_t size) override {
-    if (buffered() == 0) {  // the request parser reads a byte at a time: read ahead
-      if (!wait(POLLIN, read_timeout_ms_)) return -1;
-      const ssize_t n = retry([&] { return ::recv(sock_, buf_, sizeof buf_, 0); });
-      if (n <= 0) return n;
-      begin_ = 0;
-      end_ = static_cast<std::size_t>(n);
-    }
-    const std::size_t n = std::min(size, buffered());
-    std::memcpy(ptr, buf_ + begin_, n);
-    begin_ += n;
-    return static_cast<ssize_t>(n);
-  }
-  ssize_t write(const char* ptr, std::size_t size) override {
-    if (!wait(POLLOUT, write_timeout_ms_)) return -1;
-    return retry([&] { return ::send(sock_, ptr, size, MSG_NOSIGNAL); });
-  }
-  void get_remote_ip_and_port(std::string& ip, int& port) const override { address(true, ip, port); }
-  void get_local_ip_and_port(std::string& ip, int& port) const override { address(false, ip, port); }
-  socket_t socket() const override { return sock_; }
-  // Bytes read ahead and not yet parsed (a next request already sent).
-  std::size_t buffered() const { return end_ - begin_; }
-
- private:
-  template <class F>
-  static ssize_t retry(F f) {
-    ssize_t n;
-    do n = f();
-    while (n < 0 && errno == EINTR);
-    return n;
-  }
-  bool wait(short what, int timeout_ms) const {
-    pollfd p{sock_, what, 0};
-    int n;
-    do n = ::poll(&p, 1, timeout_ms);
-    while (n < 0 && errno == EINTR);
-    return n > 0 && (p.revents & (what | POLLHUP | POLLERR)) != 0;
-  }
-  void address(bool peer, std::string& ip, int& port) const {
-    sockaddr_storage a{};
-    socklen_t len = sizeof a;
-    if ((peer ? ::getpeername(sock_, reinterpret_cast<sockaddr*>(&a), &len)
-              : ::getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len)) != 0) return;
-    char text[INET6_ADDRSTRLEN] = "";
-    if (a.ss_family == AF_INET) {
-      const auto* v4 = reinterpret_cast<const sockaddr_in*>(&a);
-      ::inet_ntop(AF_INET, &v4->sin_addr, text, sizeof text);
-      port = ntohs(v4->sin_port);
-    } else if (a.ss_family == AF_INET6) {
-      const auto* v6 = reinterpret_cast<const sockaddr_in6*>(&a);
-      ::inet_ntop(AF_INET6, &v6->sin6_addr, text, sizeof text);
-      port = ntohs(v6->sin6_port);
-    }
-    ip = text;
-  }
-
-  int sock_;
-  int read_timeout_ms_, write_timeout_ms_;
-  char buf_[4096];
-  std::size_t begin_ = 0, end_ = 0;
-};
-
-// The server with our connection loop (see ConnectionStream), which also
-// tells a route the socket of the connection it answers (the stream hub
-// takes it over), and a listen backlog raised from Debian's 5: a classroom's
-// pages connecting at once would see dropped SYNs and 1 s retransmits.
-class Listener : public httplib::Server {
- public:
-  void raise_backlog() {
-    const auto sock = svr_sock_.load();
-    if (sock != INVALID_SOCKET) ::listen(sock, SOMAXCONN);
-  }
-  // The socket of the connection this thread is answering; -1 outside one.
-  static int current_socket() { return current_socket_; }
-
- private:
-  // The library's keep-alive loop, over our stream: requests one after
-  // another on the connection until it closes, idles past the keep-alive
-  // timeout, reaches the keep-alive count, or the server stops.
-  bool process_and_close_socket(socket_t sock) override {
-    current_socket_ = sock;
-    const auto ms = [](time_t s, time_t us) { return static_cast<int>(s * 1000 + us / 1000); };
-    ConnectionStream strm(sock, ms(read_timeout_sec_, read_timeout_usec_), ms(write_timeout_sec_, write_timeout_usec_));
-    bool ok = false;
-    for (std::size_t left = keep_alive_max_count_; left > 0 && next_request(strm); --left) {
-      bool closed = false;
-      ok = process_request(strm, left == 1, closed, nullptr);
-      if (!ok || closed) break;
-    }
-    current_socket_ = -1;
-    ::shutdown(sock, SHUT_RDWR);
-    ::close(sock);
-    return ok;
-  }
-  // Waits (in slices, to notice a stop) for the next request's first bytes.
-  bool next_request(const ConnectionStream& strm) const {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(keep_alive_timeout_sec_);
-    while (svr_sock_.load() != INVALID_SOCKET) {
-      if (strm.readable_within(100)) return true;
-      if (std::chrono::steady_clock::now() >= until) return false;
-    }
-    return false;
-  }
-
-  static thread_local int current_socket_;
-};
-
-thread_local int Listener::current_socket_ = -1;
+// Headers on every answer, for a page that a class opens: scripts, styles,
+// fonts and connections only from this server (the page has no inline script
+// or style element), no plug-ins, framed only by pages of this server (a
+// course site embeds it by a link, or puts it behind its own proxy), no
+// content sniffing, and no referrer sent to other sites.
+std::vector<std::pair<std::string, std::string>> security_headers() {
+  return {{"Content-Security-Policy",
+           "default-src 'none'; script-src 'self'; style-src 'self'; font-src 'self'; img-src 'self' data: blob:; "
+           "connect-src 'self'; base-uri 'none'; form-action 'self'; frame-ancestors 'self'"},
+          {"X-Content-Type-Options", "nosniff"},
+          {"Referrer-Policy", "no-referrer"},
+          {"X-Frame-Options", "SAMEORIGIN"}};
+}
 
 }  // namespace
 
@@ -200,7 +82,14 @@ struct HttpServer::Impl {
                                .idle_timeout = options.idle_timeout,
                                .id_prefix = options.batch.id_prefix}),
         pacer(manager),
-        batch(options.batch) {}
+        batch(options.batch),
+        http(http::TransportOptions{.workers = options.extra_workers,
+                                    .limits = {.max_head = 16 * 1024, .max_body = options.max_body_bytes},
+                                    .read_timeout = std::chrono::seconds(5),
+                                    .write_timeout = std::chrono::seconds(2),
+                                    .keep_alive = std::chrono::seconds(5),
+                                    .max_connections = options.max_streams + 4096,
+                                    .default_headers = security_headers()}) {}
 
   static std::string id_prefix(const ServerOptions& o) {
     if (o.server_id < 0) return "";
@@ -216,7 +105,7 @@ struct HttpServer::Impl {
   // Who asked: the peer, or behind the configured proxy the last address
   // of X-Forwarded-For (the one the proxy itself saw), so that per-client
   // limits count the class's devices, not the proxy.
-  std::string client_of(const httplib::Request& req) const {
+  std::string client_of(const http::Request& req) const {
     if (options.proxy.empty() || req.remote_addr != options.proxy) return req.remote_addr;
     const std::string fwd = req.get_header_value("X-Forwarded-For");
     const auto comma = fwd.rfind(',');
@@ -232,20 +121,20 @@ struct HttpServer::Impl {
   BatchRunner batch;
   std::atomic<std::size_t> batch_runs{0};  // POST /api/runs in progress
   StreamHub hub;  // before http: its streams' connections end before the server's threads do
-  Listener http;
+  http::Transport http;
   std::atomic<bool> stopping{false};
   std::atomic<std::size_t> streams{0};
   const Clock::time_point started = Clock::now();
 
   // The session named in the path, or a 404 answer.
-  std::shared_ptr<Session> session_or_404(const httplib::Request& req, httplib::Response& res) {
+  std::shared_ptr<Session> session_or_404(const http::Request& req, http::Response& res) {
     auto s = manager.find(req.matches[1]);
     if (!s) send_error(res, 404, "No session with id '" + std::string(req.matches[1]) + "'.");
     return s;
   }
 
   // The session, if the request carries its token; otherwise a 401/403 answer.
-  std::shared_ptr<Session> authorized(const httplib::Request& req, httplib::Response& res) {
+  std::shared_ptr<Session> authorized(const http::Request& req, http::Response& res) {
     auto s = session_or_404(req, res);
     if (!s) return nullptr;
     const std::string auth = req.get_header_value("Authorization");
@@ -265,7 +154,7 @@ struct HttpServer::Impl {
   }
 
   // Parses the body as a JSON object; an empty body is {} when allowed.
-  bool body_object(const httplib::Request& req, httplib::Response& res, bool allow_empty,
+  bool body_object(const http::Request& req, http::Response& res, bool allow_empty,
                    json& out) {
     if (req.body.empty() && allow_empty) {
       out = json::object();
@@ -284,7 +173,7 @@ struct HttpServer::Impl {
   // sweep): the server's defaults with the body's table keys, and its
   // comparison ("compare"), both validated; false after answering the error.
   bool request_params(const json& body, std::span<const std::string_view> extra, Params& p,
-                    std::optional<Overrides>& compare, httplib::Response& res);
+                    std::optional<Overrides>& compare, http::Response& res);
 
   // The lessons folder's experiments, by file name without .json, in name
   // order (read at each request: a teacher may add one while it runs).
@@ -292,11 +181,14 @@ struct HttpServer::Impl {
 
   void routes();
   void batch_routes();
-  void stream(const httplib::Request& req, httplib::Response& res);
+  // The dashboard's files from static_files' list (registered last: every
+  // other GET route comes first); 404 for everything else.
+  void static_route();
+  void stream(const http::Request& req, http::Response& res);
 };
 
 bool HttpServer::Impl::request_params(const json& body, std::span<const std::string_view> extra, Params& p,
-                                    std::optional<Overrides>& compare, httplib::Response& res) {
+                                    std::optional<Overrides>& compare, http::Response& res) {
   p = options.defaults;
   if (auto errors = io::apply_json(body, p, extra); !errors.empty()) {
     send_param_errors(res, errors);
@@ -340,7 +232,7 @@ std::optional<std::string> time_scale_problem(const Experiment& x) {
 }
 
 // Every run of a batch request stays under the sample cap.
-bool within_samples(const Params& p, long long cap, httplib::Response& res) {
+bool within_samples(const Params& p, long long cap, http::Response& res) {
   const long long samples = std::llround(p.duration / p.dt) + 1;
   if (samples <= cap) return true;
   send_error(res, 400, "A batch run may hold at most " + std::to_string(cap) + " samples (duration/dt); this one " +
@@ -349,7 +241,7 @@ bool within_samples(const Params& p, long long cap, httplib::Response& res) {
 }
 
 void HttpServer::Impl::routes() {
-  http.Get("/api/health", [this](const httplib::Request&, httplib::Response& res) {
+  http.route("GET", "/api/health", [this](const http::Request&, http::Response& res) {
     const double up = std::chrono::duration<double>(Clock::now() - started).count();
     const StreamHub::Counters c = hub.counters();
     send_json(res, 200, {{"status", "ok"}, {"sessions", manager.size()}, {"streams", streams.load()},
@@ -358,12 +250,12 @@ void HttpServer::Impl::routes() {
                                      {"skipped", c.events_skipped}, {"dropped_slow", c.dropped_slow}}}});
   });
 
-  http.Get("/api/schema", [schema = schema_json(options.defaults, options.batch).dump()](const httplib::Request&,
-                                                                           httplib::Response& res) {
+  http.route("GET", "/api/schema", [schema = schema_json(options.defaults, options.batch).dump()](const http::Request&,
+                                                                           http::Response& res) {
     res.set_content(schema, "application/json");
   });
 
-  http.Post("/api/sessions", [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("POST", "/api/sessions", [this](const http::Request& req, http::Response& res) {
     json body;
     if (!body_object(req, res, true, body)) return;
     std::string label;
@@ -404,20 +296,20 @@ void HttpServer::Impl::routes() {
     send_json(res, 201, answer);
   });
 
-  http.Get("/api/sessions", [this](const httplib::Request&, httplib::Response& res) {
+  http.route("GET", "/api/sessions", [this](const http::Request&, http::Response& res) {
     json list = json::array();
     for (const auto& s : manager.list()) list.push_back(summary_json(s->view()));
     send_json(res, 200, {{"sessions", list}});
   });
 
-  http.Get(R"(/api/sessions/([0-9a-f]+))", [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("GET", R"(/api/sessions/([0-9a-f]+))", [this](const http::Request& req, http::Response& res) {
     if (auto s = session_or_404(req, res)) {
       s->touch(Clock::now());
       send_json(res, 200, detail_json(s->view()));
     }
   });
 
-  http.Get(R"(/api/sessions/([0-9a-f]+)/experiment)", [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("GET", R"(/api/sessions/([0-9a-f]+)/experiment)", [this](const http::Request& req, http::Response& res) {
     auto s = session_or_404(req, res);
     if (!s) return;
     const auto x = s->experiment();
@@ -426,28 +318,28 @@ void HttpServer::Impl::routes() {
     res.set_content(io::experiment_to_json(*x).dump(1), "application/json");
   });
 
-  http.Get("/api/lessons", [this](const httplib::Request&, httplib::Response& res) {
+  http.route("GET", "/api/lessons", [this](const http::Request&, http::Response& res) {
     json list = json::array();
     for (const auto& [id, x] : lessons()) list.push_back({{"id", id}, {"title", x.title}, {"description", x.description}});
     send_json(res, 200, {{"lessons", list}});
   });
 
-  http.Get(R"(/api/lessons/([a-z0-9-]+))", [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("GET", R"(/api/lessons/([a-z0-9-]+))", [this](const http::Request& req, http::Response& res) {
     for (const auto& [id, x] : lessons()) {
       if (id == req.matches[1]) return send_json(res, 200, io::experiment_to_json(x));
     }
     send_error(res, 404, "No lesson '" + std::string(req.matches[1]) + "'.");
   });
 
-  http.Delete(R"(/api/sessions/([0-9a-f]+))", [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("DELETE", R"(/api/sessions/([0-9a-f]+))", [this](const http::Request& req, http::Response& res) {
     if (auto s = authorized(req, res)) {
       manager.remove(s->id());
       res.status = 204;
     }
   });
 
-  http.Patch(R"(/api/sessions/([0-9a-f]+)/params)",
-             [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("PATCH", R"(/api/sessions/([0-9a-f]+)/params)",
+             [this](const http::Request& req, http::Response& res) {
                auto s = authorized(req, res);
                json body;
                if (!s || !body_object(req, res, false, body)) return;
@@ -460,8 +352,8 @@ void HttpServer::Impl::routes() {
   // the body (an empty body: the default, chi = 0); PATCH changes some of
   // its overrides (null removes one); DELETE removes it; swap exchanges it
   // with the main loop.
-  http.Put(R"(/api/sessions/([0-9a-f]+)/comparison)",
-           [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("PUT", R"(/api/sessions/([0-9a-f]+)/comparison)",
+           [this](const http::Request& req, http::Response& res) {
              auto s = authorized(req, res);
              json body;
              if (!s || !body_object(req, res, true, body)) return;
@@ -472,8 +364,8 @@ void HttpServer::Impl::routes() {
              send_json(res, 200, state_json(s->view()));
            });
 
-  http.Patch(R"(/api/sessions/([0-9a-f]+)/comparison)",
-             [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("PATCH", R"(/api/sessions/([0-9a-f]+)/comparison)",
+             [this](const http::Request& req, http::Response& res) {
                auto s = authorized(req, res);
                json body;
                if (!s || !body_object(req, res, false, body)) return;
@@ -484,16 +376,16 @@ void HttpServer::Impl::routes() {
                send_json(res, 200, state_json(s->view()));
              });
 
-  http.Delete(R"(/api/sessions/([0-9a-f]+)/comparison)",
-              [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("DELETE", R"(/api/sessions/([0-9a-f]+)/comparison)",
+              [this](const http::Request& req, http::Response& res) {
                 auto s = authorized(req, res);
                 if (!s) return;
                 if (!s->clear_comparison()) return send_error(res, 404, "This session has no comparison.");
                 res.status = 204;
               });
 
-  http.Post(R"(/api/sessions/([0-9a-f]+)/comparison/swap)",
-            [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("POST", R"(/api/sessions/([0-9a-f]+)/comparison/swap)",
+            [this](const http::Request& req, http::Response& res) {
               auto s = authorized(req, res);
               if (!s) return;
               const ControlResult r = s->swap_comparison();
@@ -501,8 +393,8 @@ void HttpServer::Impl::routes() {
               send_json(res, 200, state_json(s->view()));
             });
 
-  http.Post(R"(/api/sessions/([0-9a-f]+)/control)",
-            [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("POST", R"(/api/sessions/([0-9a-f]+)/control)",
+            [this](const http::Request& req, http::Response& res) {
               auto s = authorized(req, res);
               json body;
               if (!s || !body_object(req, res, false, body)) return;
@@ -530,11 +422,11 @@ void HttpServer::Impl::routes() {
 
   batch_routes();
 
-  http.Get(R"(/api/sessions/([0-9a-f]+)/stream)",
-           [this](const httplib::Request& req, httplib::Response& res) { stream(req, res); });
+  http.route("GET", R"(/api/sessions/([0-9a-f]+)/stream)",
+           [this](const http::Request& req, http::Response& res) { stream(req, res); });
 
-  http.Get(R"(/api/sessions/([0-9a-f]+)/frame\.png)",
-           [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("GET", R"(/api/sessions/([0-9a-f]+)/frame\.png)",
+           [this](const http::Request& req, http::Response& res) {
              auto s = session_or_404(req, res);
              if (!s) return;
              if (!options.frame) return send_error(res, 503, "This server was started without a renderer.");
@@ -548,14 +440,14 @@ void HttpServer::Impl::routes() {
              const FrameRequest frame{s->frame_state(), w, h};
              std::vector<std::uint8_t> png = options.frame(frame, error);
              if (png.empty()) return send_error(res, 503, "No frame: " + error);
-             res.set_content(reinterpret_cast<const char*>(png.data()), png.size(), "image/png");
+             res.set_content(std::string(png.begin(), png.end()), "image/png");
            });
 }
 
 // POST /api/runs (one complete run, answered at once) and /api/sweeps (a job
 // for the batch workers, with progress over SSE).
 void HttpServer::Impl::batch_routes() {
-  http.Post("/api/runs", [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("POST", "/api/runs", [this](const http::Request& req, http::Response& res) {
     json body;
     if (!body_object(req, res, true, body)) return;
     static constexpr std::string_view kExtra[] = {"compare", "points", "columns"};
@@ -616,7 +508,7 @@ void HttpServer::Impl::batch_routes() {
     send_json(res, 200, answer);
   });
 
-  http.Post("/api/sweeps", [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("POST", "/api/sweeps", [this](const http::Request& req, http::Response& res) {
     json body;
     if (!body_object(req, res, false, body)) return;
     static constexpr std::string_view kExtra[] = {"compare", "axes"};
@@ -662,7 +554,7 @@ void HttpServer::Impl::batch_routes() {
     send_json(res, 202, answer);
   });
 
-  http.Get(R"(/api/sweeps/([0-9a-f]+))", [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("GET", R"(/api/sweeps/([0-9a-f]+))", [this](const http::Request& req, http::Response& res) {
     const auto v = batch.view(req.matches[1]);
     if (!v) return send_error(res, 404, "No sweep with id '" + std::string(req.matches[1]) + "' (finished sweeps are kept for a while).");
     if (req.has_param("format") && req.get_param_value("format") == "csv") {
@@ -676,7 +568,7 @@ void HttpServer::Impl::batch_routes() {
     send_json(res, 200, sweep_json(*v));
   });
 
-  http.Delete(R"(/api/sweeps/([0-9a-f]+))", [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("DELETE", R"(/api/sweeps/([0-9a-f]+))", [this](const http::Request& req, http::Response& res) {
     const std::string auth = req.get_header_value("Authorization");
     const std::string token = auth.rfind("Bearer ", 0) == 0 ? auth.substr(7) : "";
     const int status = batch.cancel(req.matches[1], token);
@@ -685,46 +577,56 @@ void HttpServer::Impl::batch_routes() {
     send_json(res, 200, sweep_json(*batch.view(req.matches[1])));
   });
 
-  http.Get(R"(/api/sweeps/([0-9a-f]+)/events)", [this](const httplib::Request& req, httplib::Response& res) {
+  http.route("GET", R"(/api/sweeps/([0-9a-f]+)/events)", [this](const http::Request& req, http::Response& res) {
     const std::string id = req.matches[1];
     if (!batch.view(id)) return send_error(res, 404, "No sweep with id '" + id + "'.");
     if (streams.fetch_add(1) >= options.max_streams) {
       streams.fetch_sub(1);
       return send_error(res, 503, "The server already serves its maximum of " + std::to_string(options.max_streams) + " streams.");
     }
-    auto sent = std::make_shared<long long>(0);  // rows sent so far
-    auto seen = std::make_shared<std::uint64_t>(~0ull);
-    res.set_header("Cache-Control", "no-cache");
+    // Releases the stream's place when the answer is over (or never began).
+    std::shared_ptr<void> place(nullptr, [this](void*) { streams.fetch_sub(1); });
+    res.set_header("Content-Type", "text/event-stream");
+    res.set_header("Cache-Control", "no-store");
     res.set_header("X-Accel-Buffering", "no");
-    res.set_chunked_content_provider(
-        "text/event-stream",
-        [this, id, sent, seen](std::size_t, httplib::DataSink& sink) {
-          // One event per change (at most every 100 ms): the runs done and the rows finished since the last.
-          while (true) {
-            if (stopping.load() || !sink.is_writable()) return false;
-            auto v = batch.view(id, *sent);
-            if (!v) return false;
-            const bool finished = v->status == JobStatus::kDone || v->status == JobStatus::kCancelled;
-            if (v->version != *seen) {
-              *seen = v->version;
-              *sent += static_cast<long long>(v->rows.size());
-              const std::string frame = "data: " + sweep_json(*v).dump() + "\n\n";
-              if (!sink.write(frame.data(), frame.size())) return false;
-              if (finished) {
-                sink.done();
-                return true;
-              }
-              std::this_thread::sleep_for(std::chrono::milliseconds(100));
-              continue;
-            }
-            batch.wait_change(id, *seen, Clock::now() + kWaitSlice);
-          }
-        },
-        [this](bool) { streams.fetch_sub(1); });
+    res.provider = [this, id, place](const std::function<bool(std::string_view)>& write) {
+      // One event per change (at most every 100 ms): the runs done and the rows finished since the last.
+      long long sent = 0;  // rows sent so far
+      std::uint64_t seen = ~0ull;
+      while (!stopping.load()) {
+        auto v = batch.view(id, sent);
+        if (!v) return;
+        const bool finished = v->status == JobStatus::kDone || v->status == JobStatus::kCancelled;
+        if (v->version != seen) {
+          seen = v->version;
+          sent += static_cast<long long>(v->rows.size());
+          if (!write("data: " + sweep_json(*v).dump() + "\n\n") || finished) return;
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
+          continue;
+        }
+        batch.wait_change(id, seen, Clock::now() + kWaitSlice);
+      }
+    };
   });
 }
 
-void HttpServer::Impl::stream(const httplib::Request& req, httplib::Response& res) {
+void HttpServer::Impl::static_route() {
+  http.route("GET", R"(/.*)", [this](const http::Request& req, http::Response& res) {
+    const std::optional<StaticFile> f = served_file(req.path);
+    std::ifstream in;
+    std::error_code ec;
+    if (const auto path = std::filesystem::path(options.web_dir) / (f ? f->relative_path : "");
+        f && std::filesystem::is_regular_file(path, ec)) {
+      in.open(path, std::ios::binary);
+    }
+    if (!f || !in.is_open()) return send_error(res, 404, "No such resource.");
+    std::string body((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    res.set_header("Cache-Control", std::string(cache_control(*f)));
+    res.set_content(std::move(body), f->content_type);
+  });
+}
+
+void HttpServer::Impl::stream(const http::Request& req, http::Response& res) {
   auto s = session_or_404(req, res);
   if (!s) return;
   int rate = 0, samples_per_s = 0;
@@ -742,54 +644,32 @@ void HttpServer::Impl::stream(const httplib::Request& req, httplib::Response& re
   manager.stream_opened(*s);
   const auto period = std::chrono::nanoseconds(1'000'000'000 / rate);
   const auto max_rows = static_cast<std::size_t>(std::max(1, (samples_per_s + rate - 1) / rate));
-  res.set_header("Cache-Control", "no-cache");
+  // Releases the stream's place when the hub is done with it (or the
+  // answer never began).
+  std::shared_ptr<void> place(nullptr, [this, s](void*) {
+    manager.stream_closed(*s, Clock::now());
+    streams.fetch_sub(1);
+  });
+  res.set_header("Content-Type", "text/event-stream");
+  res.set_header("Cache-Control", "no-store");
   res.set_header("X-Accel-Buffering", "no");
-  res.set_chunked_content_provider(
-      "text/event-stream",  // exactly this, or httplib compresses the stream
-      [this, s, period, max_rows](std::size_t, httplib::DataSink& sink) {
-        // The headers are out: the hub writes the events from here on, and
-        // this connection's thread sleeps until it is done with the socket.
-        const int fd = Listener::current_socket();
-        if (fd < 0 || stopping.load()) return false;
-        if (hub.add(fd, s, period, max_rows)->wait_end() != HubStream::End::kGone) return false;
-        const std::string bye = "event: gone\ndata: {\"status\":\"gone\"}\n\n";
-        sink.write(bye.data(), bye.size());
-        sink.done();  // a clean end of the chunked answer, not a cut connection
-        return true;
-      },
-      [this, s](bool) {
-        manager.stream_closed(*s, Clock::now());
-        streams.fetch_sub(1);
-      });
+  // The head is out: the hub owns the socket from here on.
+  res.take_over = [this, s, period, max_rows, place](int fd) {
+    hub.add(fd, s, period, max_rows, [place]() mutable { place.reset(); });
+  };
 }
 
 HttpServer::HttpServer(ServerOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {
   Impl& m = *impl_;
-  const std::size_t workers = m.options.max_streams + m.options.extra_workers;
-  m.http.new_task_queue = [workers] { return new httplib::ThreadPool(workers); };
-  m.http.set_payload_max_length(m.options.max_body_bytes);
-  m.http.set_keep_alive_timeout(1);
-  // Without it, a response written in several pieces (a PNG frame) meets the
-  // peer's delayed ACK and waits ~40 ms.
-  m.http.set_tcp_nodelay(true);
-  m.http.set_read_timeout(5, 0);
-  m.http.set_write_timeout(2, 0);
-  m.http.set_error_handler(httplib::Server::HandlerWithResponse(
-      [max = m.options.max_body_bytes](const httplib::Request&, httplib::Response& res) {
-        // Only answers that have no body yet: routes write their own JSON errors.
-        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
-        std::string message = "HTTP error " + std::to_string(res.status) + ".";
-        if (res.status == 413) message = "The request body is larger than " + std::to_string(max / 1024) + " KiB.";
-        if (res.status == 404) message = "No such resource.";
-        if (res.status == 400) message = "Malformed request.";
-        send_error(res, res.status, message);
-        return httplib::Server::HandlerResponse::Handled;
-      }));
-  m.http.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
-    send_error(res, 500, "Internal error.");
+  m.http.set_error_renderer([](http::Response& res, int status, const std::string& message) {
+    send_error(res, status, message);
+  });
+  // Every API answer is the state of a moment: never stored by a cache.
+  m.http.set_after([](const http::Request& req, http::Response& res) {
+    if (req.path.rfind("/api/", 0) == 0 && !res.has_header("Cache-Control")) res.set_header("Cache-Control", "no-store");
   });
   m.routes();
-  if (!m.options.web_dir.empty()) m.http.set_mount_point("/", m.options.web_dir);
+  if (!m.options.web_dir.empty()) m.static_route();
 }
 
 HttpServer::~HttpServer() { stop(); }
@@ -800,21 +680,10 @@ int HttpServer::bind(std::string& error) {
     error = "--web " + m.options.web_dir + " is not a folder";
     return -1;
   }
-  int port = m.options.port;
-  if (port == 0) {
-    port = m.http.bind_to_any_port(m.options.host);
-  } else if (!m.http.bind_to_port(m.options.host, port)) {
-    port = -1;
-  }
-  if (port < 0) {
-    error = "cannot listen on " + m.options.host + ":" + std::to_string(m.options.port);
-  } else {
-    m.http.raise_backlog();
-  }
-  return port;
+  return m.http.bind(m.options.host, m.options.port, error);
 }
 
-void HttpServer::listen() { impl_->http.listen_after_bind(); }
+void HttpServer::listen() { impl_->http.listen(); }
 
 void HttpServer::stop() {
   Impl& m = *impl_;

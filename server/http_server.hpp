@@ -1,5 +1,5 @@
-// The HTTP API over the session manager. cpp-httplib stays inside
-// http_server.cpp, so that nothing else depends on its headers.
+// The HTTP API over the session manager, on the server's own transport
+// (server/http_transport.hpp).
 #pragma once
 
 #include <chrono>

@@ -2,17 +2,13 @@
 
 #include <sys/socket.h>
 #include <sys/uio.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <functional>
 
 namespace usv::server {
-
-HubStream::End HubStream::wait_end() {
-  while (end.load() == End::kOpen) done.sleep_until(Clock::now() + std::chrono::seconds(1));
-  return end.load();
-}
 
 // One hub thread and the streams it writes. A session's streams all go to
 // the same thread (by its id), so that its followers share one encoding.
@@ -40,6 +36,7 @@ struct StreamHub::Thread {
   bool send_chunk(HubStream& s, std::string_view text, Clock::time_point now);
   bool flush(HubStream& s, Clock::time_point now);
   void finish(HubStream& s, HubStream::End how);
+  static void close_stream(HubStream& s, HubStream::End how);
 
   std::atomic<bool>& stopping;
   std::mutex m;
@@ -87,10 +84,25 @@ void StreamHub::Thread::take_incoming() {
   }
 }
 
+// A stream's end: a session that is gone says so and ends the chunked
+// answer cleanly (best effort: the socket may be full); then the socket closes.
+void StreamHub::Thread::close_stream(HubStream& s, HubStream::End how) {
+  if (how == HubStream::End::kGone) {
+    static constexpr std::string_view kBye = "event: gone\ndata: {\"status\":\"gone\"}\n\n";
+    char head[24];
+    const int n = std::snprintf(head, sizeof head, "%zx\r\n", kBye.size());
+    const std::string bye = std::string(head, static_cast<std::size_t>(n)).append(kBye).append("\r\n0\r\n\r\n");
+    [[maybe_unused]] const ssize_t put = ::send(s.fd, bye.data(), bye.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+  }
+  s.end = how;
+  ::shutdown(s.fd, SHUT_RDWR);
+  ::close(s.fd);
+  if (s.on_end) s.on_end();
+}
+
 void StreamHub::Thread::finish(HubStream& s, HubStream::End how) {
   s.session->detach(wake);
-  s.end = how;
-  s.done.post();
+  close_stream(s, how);
 }
 
 void StreamHub::Thread::step(HubStream& s, Clock::time_point now) {
@@ -205,10 +217,11 @@ StreamHub::StreamHub(std::size_t threads) {
 
 StreamHub::~StreamHub() { stop(); }
 
-std::shared_ptr<HubStream> StreamHub::add(int fd, std::shared_ptr<Session> session, std::chrono::nanoseconds period,
-                                          std::size_t max_rows) {
+void StreamHub::add(int fd, std::shared_ptr<Session> session, std::chrono::nanoseconds period, std::size_t max_rows,
+                    std::function<void()> on_end) {
   auto s = std::make_shared<HubStream>();
   s->fd = fd;
+  s->on_end = std::move(on_end);
   s->period = period;
   const std::size_t h = std::hash<std::string>{}(session->id());
   // The session's phase within the period: its streams are due together,
@@ -221,12 +234,8 @@ std::shared_ptr<HubStream> StreamHub::add(int fd, std::shared_ptr<Session> sessi
   // it within about a second of events, instead of after megabytes.
   const int sndbuf = 128 * 1024;
   ::setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
-  if (stopping_.load()) {
-    s->end = HubStream::End::kCut;
-    return s;
-  }
-  threads_[(h / 7) % threads_.size()]->add(s);
-  return s;
+  if (stopping_.load()) return Thread::close_stream(*s, HubStream::End::kCut);
+  threads_[(h / 7) % threads_.size()]->add(std::move(s));
 }
 
 void StreamHub::stop() {
@@ -237,10 +246,7 @@ void StreamHub::stop() {
   }
   for (auto& t : threads_) {  // streams added while it stopped
     std::lock_guard lock(t->m);
-    for (auto& s : t->incoming) {
-      s->end = HubStream::End::kCut;
-      s->done.post();
-    }
+    for (auto& s : t->incoming) Thread::close_stream(*s, HubStream::End::kCut);
     t->incoming.clear();
   }
 }

@@ -5,9 +5,9 @@
 // hub thread wakes once for every stream due within a couple of
 // milliseconds, and a class that follows one run costs one encoding a tick.
 //
-// The connection's own thread hands the socket over once the response's
-// headers are out, then sleeps in wait_end() until the hub is done with it;
-// the hub writes HTTP/1.1 chunks, non-blocking. A client that cannot keep up
+// The transport hands a stream's socket over once the answer's head is out
+// (server/http_transport.hpp); from then on the hub owns it: it writes the
+// HTTP/1.1 chunks, non-blocking, and closes it at the end. A client that cannot keep up
 // has its events skipped (its next event carries the rows since, decimated,
 // and says how many samples it missed once the ring dropped them) and is
 // dropped when its socket has not taken a byte for kSlowReaderTimeout.
@@ -16,6 +16,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -35,8 +36,6 @@ inline constexpr auto kHubSlack = std::chrono::milliseconds(2);  // streams due 
 class HubStream {
  public:
   enum class End { kOpen, kGone, kCut };  // kGone: the session was removed (end the answer cleanly)
-  // Blocks until the hub is done with the stream's socket.
-  End wait_end();
 
  private:
   friend class StreamHub;
@@ -51,7 +50,7 @@ class HubStream {
   std::string pending;  // the part of a chunk the socket did not take yet
   StreamEventWriter writer;
   std::atomic<End> end{End::kOpen};
-  Session::Waiter done;
+  std::function<void()> on_end;  // called once the socket is closed
 };
 
 class StreamHub {
@@ -62,9 +61,11 @@ class StreamHub {
   StreamHub& operator=(const StreamHub&) = delete;
 
   // Takes over `fd`, a connected socket at the start of a chunked SSE body,
-  // for events of `session` at `period` with at most `max_rows` rows each.
-  std::shared_ptr<HubStream> add(int fd, std::shared_ptr<Session> session, std::chrono::nanoseconds period,
-                                 std::size_t max_rows);
+  // for events of `session` at `period` with at most `max_rows` rows each;
+  // closes it when the stream ends (the client left, was too slow, the
+  // session ended, or the hub stopped), then calls `on_end`.
+  void add(int fd, std::shared_ptr<Session> session, std::chrono::nanoseconds period, std::size_t max_rows,
+           std::function<void()> on_end);
   // Ends every stream as cut and joins the threads; safe to call twice.
   void stop();
 

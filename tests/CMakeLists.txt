@@ -24,7 +24,7 @@ add_test(NAME cli.usv_sim COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.sh $
 add_test(NAME cli.usv_server_flags COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/server_flags_test.sh $<TARGET_FILE:usv-server>)
 set_tests_properties(cli.usv_sim cli.usv_server_flags PROPERTIES LABELS unit)
 
-add_executable(server_tests server/http_server_test.cpp server/pacer_test.cpp server/comparison_test.cpp server/stream_writer_test.cpp server/stream_hub_test.cpp
+add_executable(server_tests server/http_server_test.cpp server/http_message_test.cpp server/static_files_test.cpp server/pacer_test.cpp server/comparison_test.cpp server/stream_writer_test.cpp server/stream_hub_test.cpp
                             server/experiment_test.cpp)
 target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB GTest::gtest_main usv_options)
 # The experiment test replays what a session recorded with usv-sim itself.
@@ -57,44 +57,53 @@ gtest_discover_tests(picture_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 add_executable(render_tests render/render_test.cpp)
 target_link_libraries(render_tests PRIVATE usv_render GTest::gtest_main usv_options)
 target_compile_definitions(render_tests PRIVATE USV_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
-gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
 
-# Paper scenario 1 at t = 0, 5, 50 through the snapshot tool, as CI runs it.
-add_test(NAME snapshot.paper1_golden
-         COMMAND usv-snapshot --scenario paper-1 --at 0,5,50 --size 256x256
-                 --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/paper1 --tolerance 2
-                 --out ${CMAKE_BINARY_DIR}/snapshot-failures)
-# The same run with a comparison (unquantized, c1 = 0.3) drawn as a ghost;
-# without the ghost the same frames must not match (the ghost is really drawn).
-add_test(NAME snapshot.paper1_ghost_golden
-         COMMAND usv-snapshot --scenario paper-1 --at 0,2,8 --size 256x256 --ghost chi=0,c1=0.3
-                 --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/paper1_ghost --tolerance 2
-                 --out ${CMAKE_BINARY_DIR}/snapshot-failures-ghost)
-add_test(NAME snapshot.ghost_golden_needs_the_ghost
-         COMMAND usv-snapshot --scenario paper-1 --at 0,2,8 --size 256x256
-                 --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/paper1_ghost --tolerance 2
-                 --out ${CMAKE_BINARY_DIR}/snapshot-no-ghost)
-set_tests_properties(snapshot.ghost_golden_needs_the_ghost PROPERTIES WILL_FAIL TRUE)
-set_tests_properties(snapshot.paper1_ghost_golden snapshot.ghost_golden_needs_the_ghost PROPERTIES
-                     LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
-# Every lesson has golden frames at its key moments, replayed from its file.
-foreach(lesson_at "01-what-quantization-costs|20,40" "02-why-the-rudder-chatters|20,40" "03-observer-speed|15"
-                  "04-a-disturbance|20,25")
-  string(REPLACE "|" ";" parts "${lesson_at}")
-  list(GET parts 0 lesson)
-  list(GET parts 1 at)
-  add_test(NAME snapshot.lesson_${lesson}
-           COMMAND usv-snapshot --experiment ${PROJECT_SOURCE_DIR}/lessons/${lesson}.json --at ${at} --size 256x256
-                   --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/lessons/${lesson} --tolerance 2
-                   --out ${CMAKE_BINARY_DIR}/snapshot-failures-${lesson})
-  set_tests_properties(snapshot.lesson_${lesson} PROPERTIES LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
+# The render tests and the golden snapshots once for each backend the build
+# has (render/CMakeLists.txt): both must match the same golden images.
+foreach(backend ${USV_RENDER_BACKENDS})
+  gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "${backend}."
+                       PROPERTIES LABELS render ENVIRONMENT "GALLIUM_DRIVER=llvmpipe;USV_RENDERER=${backend}")
+  set(snap usv-snapshot --renderer ${backend})
+  # Paper scenario 1 at t = 0, 5, 50 through the snapshot tool, as CI runs it.
+  add_test(NAME ${backend}.snapshot.paper1_golden
+           COMMAND ${snap} --scenario paper-1 --at 0,5,50 --size 256x256
+                   --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/paper1 --tolerance 2
+                   --out ${CMAKE_BINARY_DIR}/snapshot-failures-${backend})
+  # The same run with a comparison (unquantized, c1 = 0.3) drawn as a ghost;
+  # without the ghost the same frames must not match (the ghost is really drawn).
+  add_test(NAME ${backend}.snapshot.paper1_ghost_golden
+           COMMAND ${snap} --scenario paper-1 --at 0,2,8 --size 256x256 --ghost chi=0,c1=0.3
+                   --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/paper1_ghost --tolerance 2
+                   --out ${CMAKE_BINARY_DIR}/snapshot-failures-ghost-${backend})
+  add_test(NAME ${backend}.snapshot.ghost_golden_needs_the_ghost
+           COMMAND ${snap} --scenario paper-1 --at 0,2,8 --size 256x256
+                   --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/paper1_ghost --tolerance 2
+                   --out ${CMAKE_BINARY_DIR}/snapshot-no-ghost-${backend})
+  set_tests_properties(${backend}.snapshot.ghost_golden_needs_the_ghost PROPERTIES WILL_FAIL TRUE)
+  set_tests_properties(${backend}.snapshot.paper1_golden ${backend}.snapshot.paper1_ghost_golden
+                       ${backend}.snapshot.ghost_golden_needs_the_ghost PROPERTIES
+                       LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
+  # Every lesson has golden frames at its key moments, replayed from its file.
+  foreach(lesson_at "01-what-quantization-costs|20,40" "02-why-the-rudder-chatters|20,40" "03-observer-speed|15"
+                    "04-a-disturbance|20,25")
+    string(REPLACE "|" ";" parts "${lesson_at}")
+    list(GET parts 0 lesson)
+    list(GET parts 1 at)
+    add_test(NAME ${backend}.snapshot.lesson_${lesson}
+             COMMAND ${snap} --experiment ${PROJECT_SOURCE_DIR}/lessons/${lesson}.json --at ${at} --size 256x256
+                     --compare ${CMAKE_CURRENT_SOURCE_DIR}/golden/lessons/${lesson} --tolerance 2
+                     --out ${CMAKE_BINARY_DIR}/snapshot-failures-${lesson}-${backend})
+    set_tests_properties(${backend}.snapshot.lesson_${lesson} PROPERTIES LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
+  endforeach()
 endforeach()
-# A missing golden is a failure, not a pass.
+# A missing golden is a failure, not a pass; an unknown backend is refused.
 add_test(NAME snapshot.missing_golden_fails
          COMMAND usv-snapshot --at 0 --size 64x64 --compare ${CMAKE_BINARY_DIR}/no-such-golden
                  --out ${CMAKE_BINARY_DIR}/snapshot-missing)
-set_tests_properties(snapshot.missing_golden_fails PROPERTIES WILL_FAIL TRUE)
-set_tests_properties(snapshot.paper1_golden snapshot.missing_golden_fails PROPERTIES
+add_test(NAME snapshot.unknown_renderer_fails
+         COMMAND usv-snapshot --renderer vulkan --at 0 --size 64x64 --out ${CMAKE_BINARY_DIR}/snapshot-unknown)
+set_tests_properties(snapshot.missing_golden_fails snapshot.unknown_renderer_fails PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(snapshot.missing_golden_fails snapshot.unknown_renderer_fails PROPERTIES
                      LABELS render ENVIRONMENT GALLIUM_DRIVER=llvmpipe)
 
 add_executable(render_service_tests server/render_service_test.cpp)
