@@ -17,7 +17,7 @@ namespace {
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 9> kFlags = {{
+constexpr std::array<cli::Flag, 10> kFlags = {{
     {"host", "ADDR", "address to listen on (default 127.0.0.1)"},
     {"port", "N", "0..65535, 0 for any free port (default 8080)"},
     {"web", "DIR", "the dashboard's folder (default " USV_DEFAULT_WEB_DIR ")"},
@@ -27,11 +27,12 @@ constexpr std::array<cli::Flag, 9> kFlags = {{
     {"idle-timeout", "S", "seconds before an unused session is reclaimed, 1..86400 (default 300)"},
     {"server-id", "N", "0..255: the first two hex digits of every session and sweep id, for a proxy to route by (deploy/)"},
     {"proxy", "ADDR", "the reverse proxy's address: its X-Forwarded-For names the client for per-client limits"},
+    {"renderer", "NAME", "how frames are drawn: osmesa or egl (default: the first of those this build has that starts)"},
 }};
 
 void print_help() {
   std::cout << "usage: usv-server [--host 127.0.0.1] [--port 8080] [--web DIR] [--lessons DIR] [--max-sessions N]\n"
-               "                  [--max-streams N] [--idle-timeout S] [--server-id N] [--proxy ADDR]\n"
+               "                  [--max-streams N] [--idle-timeout S] [--server-id N] [--proxy ADDR] [--renderer osmesa|egl]\n"
                "                  [--<key> <value> ...] [--config FILE.json]\n\n"
                "Serves the dashboard and the API under /api; runs until SIGINT/SIGTERM.\n"
             << cli::flags_help(kFlags)
@@ -42,11 +43,11 @@ void print_help() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Two malloc arenas, not glibc's eight a core: every connection is a
-  // thread, and with an arena each the resident size crept up by half a
+  // Two malloc arenas, not glibc's eight a core: when every connection was
+  // a thread, an arena each let the resident size creep up by half a
   // kilobyte a connection over 10,000 connect/disconnect cycles (flat with
-  // two), while 1,000 streams ran no slower (docs/BENCHMARKS.md). Before
-  // any thread exists.
+  // two), while 1,000 streams ran no slower (docs/BENCHMARKS.md). Kept with
+  // the transport's few threads. Before any thread exists.
   mallopt(M_ARENA_MAX, 2);
   const cli::Parsed args = cli::parse(argc, argv, kFlags);
   if (args.help) {
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
   options.lessons_dir = USV_DEFAULT_LESSONS_DIR;
   options.defaults = args.params;
   std::vector<usv::ParamError> errors = args.errors;
+  std::string renderer_backend;
   for (const auto& [name, value] : args.other) {
     long long n = 0;
     auto whole = [&](long long lo, long long hi) {
@@ -84,6 +86,9 @@ int main(int argc, char** argv) {
       options.server_id = static_cast<int>(n);
     } else if (name == "proxy") {
       options.proxy = value;
+    } else if (name == "renderer") {
+      if (value != "osmesa" && value != "egl") errors.push_back({"renderer", "--renderer takes osmesa or egl, not '" + value + "'"});
+      renderer_backend = value;
     }
   }
   if (!errors.empty()) return cli::report_usage_errors("usv-server", errors, "not started");
@@ -103,7 +108,7 @@ int main(int argc, char** argv) {
   // before any thread exists, because setenv is not thread-safe.
   setenv("LP_NUM_THREADS", "0", /*overwrite=*/0);
   usv::render::pin_default_driver();
-  usv::server::RenderService renderer(1);
+  usv::server::RenderService renderer(1, 32, 0, renderer_backend);
   if (std::string why; renderer.ok(why)) {
     options.frame = [&renderer](const usv::server::FrameRequest& f, std::string& error) {
       usv::render::Scene scene = usv::scene::make_scene(f.sample, f.params, f.trail_psi);
@@ -122,7 +127,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::cout << "usv-server: serving http://" << options.host << ":" << port << "/ (dashboard from "
-            << options.web_dir << ")" << std::endl;
+            << options.web_dir << "; frames: " << (options.frame ? renderer.backend() + ", " + renderer.gl_renderer() : "off")
+            << ")" << std::endl;
   std::thread waiter([&] {
     int sig = 0;
     sigwait(&signals, &sig);

@@ -24,7 +24,7 @@ using usv::ParamError;
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 10> kFlags = {{
+constexpr std::array<cli::Flag, 11> kFlags = {{
     {"experiment", "FILE", "replay an experiment file (as usv-sim --experiment) and render it at the\n"
                            "--at times (the first time its runs reach each), with its comparison as a ghost"},
     {"ghost", "K=V[,K=V...]", "run a comparison beside the ship (as usv-sim --compare, e.g. chi=0)\n"
@@ -41,6 +41,7 @@ constexpr std::array<cli::Flag, 10> kFlags = {{
     {"tolerance", "N", "largest per-channel difference that still matches (default 2)"},
     {"max-diff-pixels", "M", "pixels allowed beyond the tolerance (default 0)"},
     {"update", "", "with --compare: rewrite the golden set instead"},
+    {"renderer", "NAME", "osmesa or egl (default: the first of those this build has that starts)"},
 }};
 
 void print_help() {
@@ -85,6 +86,7 @@ int main(int argc, char** argv) {
   long long width = 640, height = 480, tolerance = 2, max_diff = 0;
   std::string out_dir = "snapshot-out", golden_dir;
   bool update = false;
+  std::string backend;  // --renderer
   for (const auto& [name, value] : args.other) {
     if (name == "at") {
       std::size_t pos = 0;
@@ -124,6 +126,9 @@ int main(int argc, char** argv) {
       args.errors.push_back({"max-diff-pixels", "--max-diff-pixels takes a whole number >= 0"});
     } else if (name == "update") {
       update = true;
+    } else if (name == "renderer") {
+      if (value != "osmesa" && value != "egl") args.errors.push_back({"renderer", "--renderer takes osmesa or egl, not '" + value + "'"});
+      backend = value;
     }
   }
   if (!scene_path.empty() && !times.empty()) args.errors.push_back({"scene", "--scene and --at do not go together"});
@@ -164,7 +169,7 @@ int main(int argc, char** argv) {
 
   usv::render::pin_default_driver();  // before any thread exists
   std::string error;
-  auto renderer = usv::render::make_osmesa_renderer(error);
+  auto renderer = usv::render::make_renderer(backend, error);
   if (!renderer) {
     std::cerr << "usv-snapshot: " << error << "\n";
     return 1;

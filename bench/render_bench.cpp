@@ -17,7 +17,7 @@ usv::render::Renderer& renderer() {
   static auto r = [] {
     setenv("GALLIUM_DRIVER", "llvmpipe", 0);
     std::string error;
-    auto made = usv::render::make_osmesa_renderer(error);
+    auto made = usv::render::make_renderer("", error);
     if (!made) std::abort();
     return made;
   }();

@@ -1,10 +1,13 @@
-// Turns a Scene into pixels. One backend today (OSMesa, CPU llvmpipe); the
-// interface leaves room for an EGL-surfaceless one without touching callers.
+// Turns a Scene into pixels. Two backends, both Mesa's llvmpipe on the CPU:
+// OSMesa (where the build found libOSMesa; Mesa 25.1 removed it) and EGL
+// without a display (EGL_MESA_platform_surfaceless). They draw the same
+// triangles with the same shaders (render/gl_pipeline.hpp).
 // A Renderer and its GL context belong to the thread that made it.
 #pragma once
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "render/scene.hpp"
 
@@ -18,7 +21,7 @@ class Renderer {
                       std::string& error) = 0;
   virtual std::string gl_renderer() const = 0;  // glGetString(GL_RENDERER)
   virtual std::string gl_version() const = 0;   // glGetString(GL_VERSION)
-  virtual std::string backend() const = 0;      // "osmesa"
+  virtual std::string backend() const = 0;      // "osmesa" or "egl"
 };
 
 // Pins Mesa's CPU driver llvmpipe unless the environment already names one
@@ -26,9 +29,13 @@ class Renderer {
 // It sets an environment variable: call it before any thread is started.
 void pin_default_driver();
 
-// A core-profile OSMesa context with a 4x multisampled framebuffer, made
-// current on the calling thread. nullptr with a reason on failure.
-std::unique_ptr<Renderer> make_osmesa_renderer(std::string& error);
+// The backends this build has, in order of preference: "osmesa" where the
+// build found it, then "egl" where the build found it.
+std::vector<std::string> renderer_backends();
+// A core-profile context of `backend` ("osmesa" or "egl") with a 4x
+// multisampled framebuffer, current on the calling thread; with "" the first
+// of renderer_backends() that starts. nullptr with a reason on failure.
+std::unique_ptr<Renderer> make_renderer(const std::string& backend, std::string& error);
 
 // The ship picture (render/picture.hpp) of a scene as coloured triangles in
 // pixel coordinates (x right, y down), drawn in order over the picture's

@@ -6,8 +6,8 @@
 
 namespace usv::server {
 
-RenderService::RenderService(unsigned threads, std::size_t max_queued, unsigned encoders)
-    : thread_count_(std::max(1u, threads)), max_queued_(max_queued) {
+RenderService::RenderService(unsigned threads, std::size_t max_queued, unsigned encoders, std::string backend)
+    : thread_count_(std::max(1u, threads)), requested_backend_(std::move(backend)), max_queued_(max_queued) {
   if (encoders == 0) {
     const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
     encoders = cores > thread_count_ ? cores - thread_count_ : 1;
@@ -38,6 +38,11 @@ bool RenderService::ok(std::string& why) const {
 std::string RenderService::gl_renderer() const {
   std::lock_guard lock(m_);
   return gl_renderer_;
+}
+
+std::string RenderService::backend() const {
+  std::lock_guard lock(m_);
+  return backend_;
 }
 
 std::vector<std::uint8_t> RenderService::frame_png(const render::Scene& scene, int width_px, int height_px,
@@ -73,7 +78,7 @@ std::vector<std::uint8_t> RenderService::frame_png(const render::Scene& scene, i
 
 void RenderService::render_loop() {
   std::string error;
-  std::unique_ptr<render::Renderer> renderer = render::make_osmesa_renderer(error);
+  std::unique_ptr<render::Renderer> renderer = render::make_renderer(requested_backend_, error);
   if (renderer) {
     // Compile the shaders and size the buffers now, not on the first request:
     // a scene with translucent parts (error wedge, trail, turn rate) too, as
@@ -90,6 +95,7 @@ void RenderService::render_loop() {
     std::lock_guard lock(m_);
     if (!renderer) init_error_ = "no renderer: " + error;
     if (renderer) gl_renderer_ = renderer->gl_renderer();
+    if (renderer) backend_ = renderer->backend();
     ++ready_;
   }
   ready_cv_.notify_all();

@@ -1,4 +1,4 @@
-// The server's frames: render threads, each owning an OSMesa context
+// The server's frames: render threads, each owning a GL context
 // (contexts belong to one thread), take frames from one queue, and encoder
 // threads turn the pictures into PNG bytes. Rendering is the serial part, so
 // the encoders are bounded to the cores left beside the render threads: more
@@ -23,7 +23,9 @@ namespace usv::server {
 class RenderService {
  public:
   // encoders = 0: one per core beyond the render threads, at least one.
-  explicit RenderService(unsigned threads = 1, std::size_t max_queued = 32, unsigned encoders = 0);
+  // backend: as render::make_renderer ("" the first of the build's that starts).
+  explicit RenderService(unsigned threads = 1, std::size_t max_queued = 32, unsigned encoders = 0,
+                         std::string backend = {});
   ~RenderService();
   RenderService(const RenderService&) = delete;
   RenderService& operator=(const RenderService&) = delete;
@@ -31,6 +33,7 @@ class RenderService {
   // False (with why) when no renderer could be made on the render thread.
   bool ok(std::string& why) const;
   std::string gl_renderer() const;
+  std::string backend() const;  // the backend the render threads use
 
   // PNG bytes of `scene`, or empty with the reason (busy, bad size, GL error).
   std::vector<std::uint8_t> frame_png(const render::Scene& scene, int width_px, int height_px,
@@ -47,6 +50,7 @@ class RenderService {
   void encode_loop();
 
   const unsigned thread_count_;
+  const std::string requested_backend_;
   const std::size_t max_queued_;
   mutable std::mutex m_;
   std::condition_variable render_cv_, encode_cv_, ready_cv_;
@@ -55,7 +59,7 @@ class RenderService {
   std::size_t in_flight_ = 0;                 // accepted and not yet answered
   bool stopping_ = false;
   unsigned ready_ = 0;  // render threads that made (or failed to make) their context
-  std::string init_error_, gl_renderer_;
+  std::string init_error_, gl_renderer_, backend_;
   std::vector<std::thread> threads_, encoders_;
 };
 

@@ -1,5 +1,7 @@
-// The OSMesa renderer: determinism, golden images, sensitivity, and what the
-// picture shows where (checked against the layout's own geometry rules).
+// A renderer backend (USV_RENDERER: osmesa or egl; ctest runs the file once
+// for each backend the build has): determinism, golden images, sensitivity,
+// and what the picture shows where (checked against the layout's own
+// geometry rules). Both backends must match the same golden images.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -24,7 +26,8 @@ Renderer& renderer() {
   static std::unique_ptr<Renderer> r = [] {
     setenv("GALLIUM_DRIVER", "llvmpipe", 1);  // pinned: goldens are per driver
     std::string error;
-    auto made = make_osmesa_renderer(error);
+    const char* backend = std::getenv("USV_RENDERER");
+    auto made = make_renderer(backend ? backend : "", error);
     if (!made) ADD_FAILURE() << error;
     return made;
   }();
@@ -59,7 +62,9 @@ bool near_color(const std::uint8_t* p, int r, int g, int b, int tol = 12) {
 TEST(RendererTest, UsesLlvmpipeInACoreProfile) {
   EXPECT_NE(renderer().gl_renderer().find("llvmpipe"), std::string::npos) << renderer().gl_renderer();
   EXPECT_NE(renderer().gl_version().find("Core Profile"), std::string::npos) << renderer().gl_version();
-  EXPECT_EQ(renderer().backend(), "osmesa");
+  if (const char* backend = std::getenv("USV_RENDERER")) {
+    EXPECT_EQ(renderer().backend(), backend);
+  }
 }
 
 TEST(RendererTest, TwoRendersOfTheSameSceneAreIdentical) {
