@@ -26,12 +26,14 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(PNG REQUIRED)
-find_package(GTest REQUIRED)
-find_package(benchmark REQUIRED)
-find_package(CURL REQUIRED)  # usv-load's streaming clients
+# The tests and benchmarks only: GoogleTest, Google Benchmark, cpp-httplib
+# (the tests' HTTP client), libcurl (usv-load's streaming clients).
+# ./scripts/demo builds the server without them.
+find_package(GTest QUIET)
+find_package(benchmark QUIET)
+find_package(CURL QUIET)
+pkg_check_modules(HTTPLIB QUIET IMPORTED_TARGET cpp-httplib)
 
 add_subdirectory(sim)
 add_subdirectory(render)
@@ -40,6 +42,11 @@ add_subdirectory(io)
 add_subdirectory(server)
 add_subdirectory(apps)
 
-enable_testing()
-add_subdirectory(tests)
-add_subdirectory(bench)
+if(GTest_FOUND AND benchmark_FOUND AND CURL_FOUND AND HTTPLIB_FOUND)
+  enable_testing()
+  add_subdirectory(tests)
+  add_subdirectory(bench)
+else()
+  message(STATUS "Tests and benchmarks off: they need libgtest-dev, libbenchmark-dev, libcurl4-openssl-dev "
+                 "and libcpp-httplib-dev (./scripts/test installs them)")
+endif()

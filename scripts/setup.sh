@@ -1,25 +1,60 @@
 # Shared by ./scripts/demo and ./scripts/test: install what is missing, build.
-# Sourced, not run.
+# Sourced, not run. Covered systems: Debian 12 (bookworm) and Debian 13
+# (trixie), as root or as a user with sudo; elsewhere the scripts stop and
+# name the Debian packages to find.
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
-# Debian packages the build and the tests need.
-apt_packages=(g++ make cmake pkg-config libeigen3-dev libcpp-httplib-dev nlohmann-json3-dev
-              libosmesa6-dev libgtest-dev libbenchmark-dev libpng-dev libcurl4-openssl-dev)
+# Debian packages the server and the dashboard need (./scripts/demo).
+# OSMesa where the release still has it (Mesa 25.1 removed it); EGL always.
+apt_build=(g++ make cmake pkg-config libeigen3-dev nlohmann-json3-dev libpng-dev libegl-dev libegl-mesa0)
+# What the whole test suite needs beyond that (./scripts/test): the test and
+# benchmark libraries, cpp-httplib (the tests' HTTP client), libcurl
+# (usv-load), and curl (tests/deploy/nginx_test.sh).
+apt_test=(libgtest-dev libbenchmark-dev libcpp-httplib-dev libcurl4-openssl-dev curl)
 
-as_root() {
-  if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi
+die() {
+  echo "setup: $*" >&2
+  exit 1
 }
 
+as_root() {
+  if [ "$(id -u)" -eq 0 ]; then
+    "$@"
+  elif command -v sudo >/dev/null; then
+    sudo "$@"
+  else
+    die "installing packages needs root: run this as root, or install sudo (as root: apt-get install sudo) and add yourself to the sudo group."
+  fi
+}
+
+# A package the release has (apt knows a version of it to install).
+apt_has() { apt-cache policy "$1" 2>/dev/null | grep -q 'Candidate: [0-9]'; }
+
+apt_updated=
 install_missing() {
+  command -v dpkg-query >/dev/null && command -v apt-get >/dev/null ||
+    die "this is not a Debian system (no apt-get); install these Debian packages' equivalents by hand: $*"
   local missing=()
   for p in "$@"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
-  if [ ${#missing[@]} -gt 0 ]; then
-    echo "setup: installing ${missing[*]}"
-    as_root apt-get update -qq
-    as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  [ ${#missing[@]} -gt 0 ] || return 0
+  echo "setup: installing ${missing[*]}"
+  if [ -z "$apt_updated" ]; then
+    as_root apt-get update -qq || die "apt-get update failed; then install by hand: apt-get install ${missing[*]}"
+    apt_updated=1
+  fi
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" ||
+    die "apt-get could not install ${missing[*]}; install them by hand (apt-get install ${missing[*]}) and run this again."
+}
+
+# The build's packages, with OSMesa where the release has it.
+install_build_packages() {
+  install_missing "${apt_build[@]}"
+  if ! dpkg-query -W -f='${Status}' libosmesa6-dev 2>/dev/null | grep -q "install ok installed"; then
+    if [ -z "$apt_updated" ]; then as_root apt-get update -qq; apt_updated=1; fi
+    if apt_has libosmesa6-dev; then install_missing libosmesa6-dev; else echo "setup: this release has no OSMesa; frames use EGL"; fi
   fi
 }
 
@@ -39,7 +74,7 @@ ensure_nginx() {
 }
 
 # Node.js and npm for the dashboard's libraries and the browser tests: the
-# machine's own if present, else Debian's (Node 18 on Debian 12).
+# machine's own if present, else Debian's (Node 18 on Debian 12, 20 on 13).
 ensure_node() {
   if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
     install_missing nodejs npm
@@ -52,12 +87,16 @@ ensure_chromium() {
   [ -x /usr/bin/chromium ] || install_missing chromium
 }
 
-# Installs the dashboard's npm packages from the lock file (no browser download).
+# npm_install [dev]: the dashboard's npm packages from the lock file; with
+# "dev" also the test tools (playwright-core, axe-core). Never a browser.
 npm_install() {
   ensure_node
-  if [ ! -d "$repo/web/node_modules" ] || [ "$repo/web/package-lock.json" -nt "$repo/web/node_modules" ]; then
-    (cd "$repo/web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error)
-    touch "$repo/web/node_modules"
+  local web=$repo/web marker=uplot flags=(--omit=dev)
+  if [ "${1:-}" = dev ]; then marker=playwright-core; flags=(); fi
+  if [ ! -d "$web/node_modules/$marker" ] || [ "$web/package-lock.json" -nt "$web/node_modules" ]; then
+    (cd "$web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error "${flags[@]}") ||
+      die "npm ci failed in web/ (it needs the npm registry); the dashboard's libraries are missing."
+    touch "$web/node_modules"
   fi
 }
 
