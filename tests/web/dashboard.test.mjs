@@ -4,7 +4,7 @@
 import { after, afterEach, before, describe, it } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync, spawn } from 'node:child_process';
-import { mkdirSync, mkdtempSync, rmSync, writeFileSync } from 'node:fs';
+import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import os from 'node:os';
 import { createRequire } from 'node:module';
 import path from 'node:path';
@@ -40,11 +40,16 @@ function stopServer(child) {
   });
 }
 
+// Every page reports what its Content-Security-Policy refused (the server
+// sends the policy on every answer; Chromium logs each refusal); afterEach
+// fails the test on any of it.
 const openPages = new Set();
+const cspViolations = [];
 async function openPage(url, viewport = { width: 1280, height: 720 }) {
   const page = await browser.newPage({ viewport });
   openPages.add(page);
   page.on('close', () => openPages.delete(page));
+  page.on('console', (m) => { if (/Content Security Policy/i.test(m.text())) cspViolations.push(m.text()); });
   const errors = [];
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
   page.on('pageerror', (e) => errors.push(String(e)));
@@ -82,6 +87,8 @@ after(async () => {
 describe('dashboard', () => {
   afterEach(async () => {
     for (const p of [...openPages]) await p.close();  // a failed test leaves none running
+    const violations = cspViolations.splice(0);
+    assert.deepEqual(violations, [], 'Content-Security-Policy violations');
   });
 
   it('loads without console errors, plots receive data and sim-time advances', async () => {
@@ -598,6 +605,60 @@ describe('dashboard', () => {
     assert.deepEqual(errors.filter((e) => !/400|404/.test(e)), []);  // the refused file and the ended session log their answers
     await follower.close();
     await page.close();
+  });
+
+  it('the page comes with its security headers, and the policy is really enforced', async () => {
+    const page = await browser.newPage();
+    openPages.add(page);
+    page.on('close', () => openPages.delete(page));
+    const res = await page.goto(`${base}/`);
+    const h = res.headers();
+    assert.match(h['content-security-policy'], /script-src 'self'/);
+    assert.doesNotMatch(h['content-security-policy'], /unsafe-inline|unsafe-eval/);
+    assert.equal(h['x-content-type-options'], 'nosniff');
+    assert.equal(h['referrer-policy'], 'no-referrer');
+    // An inline script added to the page is refused and logged: the check in
+    // afterEach sees what a violation looks like.
+    const seen = [];
+    page.on('console', (m) => { if (/Content Security Policy/i.test(m.text())) seen.push(m.text()); });
+    await page.setContent('<script>window.__ran = 1</script>').catch(() => {});
+    await page.goto(`${base}/`);
+    await page.evaluate(() => { const s = document.createElement('script'); s.textContent = 'window.__ran = 1'; document.body.append(s); });
+    await sleep(200);
+    assert.equal(await page.evaluate(() => window.__ran), undefined);
+    assert.ok(seen.length >= 1, 'the refused inline script was reported');
+    cspViolations.length = 0;  // this test's own, on purpose
+    await page.close();
+  });
+
+  it('axe-core finds no WCAG 2.1 A/AA violation: every panel open, the follower view, a phone', async () => {
+    const axeSource = readFileSync(createRequire(path.join(web, 'package.json')).resolve('axe-core/axe.min.js'), 'utf8');
+    const audit = async (page, label) => {
+      await page.evaluate(() => {  // every panel open, a comparison showing its table
+        for (const d of document.querySelectorAll('details')) d.open = true;
+      });
+      if (await page.isEnabled('#cmp-unquantized').catch(() => false)) {
+        await page.click('#cmp-unquantized');
+        await page.waitForSelector('#cmp-table:not([hidden])');
+      }
+      await sleep(600);  // plots drawn, legends filled
+      await page.evaluate(axeSource);  // through the debugger protocol: the page's CSP does not apply
+      const result = await page.evaluate(() => window.axe.run(document, {
+        runOnly: { type: 'tag', values: ['wcag2a', 'wcag2aa', 'wcag21a', 'wcag21aa'] },
+      }));
+      const found = result.violations.map((v) => `${label}: ${v.id} (${v.impact}): ` +
+        v.nodes.slice(0, 3).map((n) => `${n.target.join(' ')} ${n.failureSummary.replace(/\s+/g, ' ')}`).join(' | '));
+      assert.deepEqual(found, []);
+      assert.ok(result.passes.length > 20, `${label}: axe ran ${result.passes.length} passing rules`);
+    };
+    const { page } = await openPage(`${base}/`, { width: 1280, height: 2600 });
+    await audit(page, 'every panel');
+    const id = await page.evaluate(() => window.__usv.id);
+    const { page: follower } = await openPage(`${base}/?session=${id}`, { width: 1280, height: 2600 });
+    await audit(follower, 'follower');
+    const { page: phone } = await openPage(`${base}/`, { width: 390, height: 844 });
+    await audit(phone, 'phone');
+    for (const p of [page, follower, phone]) await p.close();
   });
 
   it('reconnects by itself after a server restart and says so meanwhile', async () => {
