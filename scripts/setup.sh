@@ -28,34 +28,50 @@ as_root() {
   fi
 }
 
-# A package the release has (apt knows a version of it to install).
-apt_has() { apt-cache policy "$1" 2>/dev/null | grep -q 'Candidate: [0-9]'; }
+# A package the release has (apt knows a version of it to install). Read
+# whole before matching: grep -q would close the pipe early, and pipefail
+# would take apt-cache's SIGPIPE for a no.
+apt_has() {
+  local policy
+  policy=$(apt-cache policy "$1" 2>/dev/null) || return 1
+  [[ $policy == *"Candidate: "[0-9]* ]]
+}
+
+installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q "install ok installed"; }
+
+apt_update_once() {
+  [ -n "$apt_updated" ] && return
+  as_root apt-get update -qq || die "apt-get update failed: check the network and apt's sources, then run this again."
+  apt_updated=1
+}
 
 apt_updated=
 install_missing() {
   command -v dpkg-query >/dev/null && command -v apt-get >/dev/null ||
     die "this is not a Debian system (no apt-get); install these Debian packages' equivalents by hand: $*"
   local missing=()
-  for p in "$@"; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-  done
+  for p in "$@"; do installed "$p" || missing+=("$p"); done
   [ ${#missing[@]} -gt 0 ] || return 0
   echo "setup: installing ${missing[*]}"
-  if [ -z "$apt_updated" ]; then
-    as_root apt-get update -qq || die "apt-get update failed; then install by hand: apt-get install ${missing[*]}"
-    apt_updated=1
-  fi
-  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" ||
+  apt_update_once
+  local log
+  log=$(mktemp)
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >"$log" 2>&1 || {
+    tail -n 20 "$log" >&2
     die "apt-get could not install ${missing[*]}; install them by hand (apt-get install ${missing[*]}) and run this again."
+  }
+  rm -f "$log"
 }
 
-# The build's packages, with OSMesa where the release has it.
+# The build's packages (and any more given) in one apt run, with OSMesa where
+# the release has it; a build folder already configured has made that choice.
 install_build_packages() {
-  install_missing "${apt_build[@]}"
-  if ! dpkg-query -W -f='${Status}' libosmesa6-dev 2>/dev/null | grep -q "install ok installed"; then
-    if [ -z "$apt_updated" ]; then as_root apt-get update -qq; apt_updated=1; fi
-    if apt_has libosmesa6-dev; then install_missing libosmesa6-dev; else echo "setup: this release has no OSMesa; frames use EGL"; fi
+  local want=("${apt_build[@]}" "$@")
+  if [ ! -f "$repo/build/CMakeCache.txt" ] && ! installed libosmesa6-dev; then
+    apt_update_once
+    if apt_has libosmesa6-dev; then want+=(libosmesa6-dev); else echo "setup: this release has no OSMesa; frames use EGL"; fi
   fi
+  install_missing "${want[@]}"
 }
 
 # Debian's nginx for the deploy test (tests/deploy/nginx_test.sh runs its own
@@ -75,17 +91,16 @@ ensure_nginx() {
 
 # Node.js and npm for the dashboard's libraries and the browser tests: the
 # machine's own if present, else Debian's (Node 18 on Debian 12, 20 on 13).
+node_packages() { command -v node >/dev/null && command -v npm >/dev/null || echo nodejs npm; }
 ensure_node() {
-  if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
-    install_missing nodejs npm
-  fi
+  local need
+  need=$(node_packages)
+  [ -z "$need" ] || install_missing $need
 }
 
 # Debian's Chromium for the browser tests (playwright-core drives it; no
-# browser is ever downloaded).
-ensure_chromium() {
-  [ -x /usr/bin/chromium ] || install_missing chromium
-}
+# browser is ever downloaded): the package to install, if it is missing.
+chromium_package() { [ -x /usr/bin/chromium ] || echo chromium; }
 
 # npm_install [dev]: the dashboard's npm packages from the lock file; with
 # "dev" also the test tools (playwright-core, axe-core). Never a browser.

@@ -10,7 +10,7 @@ trap 'rm -rf "$tmp"' EXIT
 
 "$server" --help >"$tmp/help" 2>&1
 check "help lists the server's flags and every key" "grep -q -- '--idle-timeout S' $tmp/help && grep -q -- '--exec_delta' $tmp/help"
-for bad in "--bogus 1" "--chi=5" "--port 70000" "--port=abc" "--max-streams" "--web /no/such/folder --port 0" "--server-id 256" "--server-id a1"; do
+for bad in "--bogus 1" "--chi=5" "--port 70000" "--port=abc" "--max-streams" "--web /no/such/folder --port 0" "--server-id 256" "--server-id a1" "--renderer vulkan" "--renderer="; do
   # shellcheck disable=SC2086
   timeout 10 "$server" $bad >"$tmp/out" 2>"$tmp/err"
   rc=$?
