@@ -163,7 +163,8 @@ Server start_server(const Options& o) {
   char c;
   while (s.pid > 0 && read(out[0], &c, 1) == 1 && c != '\n') line += c;
   close(out[0]);
-  const auto colon = line.rfind(':');
+  const auto url = line.find("http://");
+  const auto colon = url == std::string::npos ? url : line.find(':', url + 7);
   if (colon != std::string::npos) s.port = std::atoi(line.c_str() + colon + 1);
   return s;
 }
