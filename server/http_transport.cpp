@@ -218,7 +218,10 @@ void Transport::Impl::accept_all() {
     const int fd = ::accept4(listen_fd, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
     if (fd < 0) {
       if (errno == EINTR || errno == ECONNABORTED) continue;
-      return;  // EAGAIN, or out of descriptors: try at the next event
+      // Out of descriptors: the listener stays readable, so wait a little
+      // rather than spin on it (the next event tries again).
+      if (errno == EMFILE || errno == ENFILE) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      return;  // EAGAIN
     }
     if (conns.size() >= options.max_connections) {
       ::close(fd);
@@ -241,6 +244,9 @@ void Transport::Impl::accept_all() {
 }
 
 void Transport::Impl::on_readable(Conn* c) {
+  // Armed again by a worker (which cleared `busy` before epoll_ctl): this
+  // load orders what the worker wrote before our reads.
+  if (c->busy.load(std::memory_order_acquire)) return;
   const std::size_t cap = options.limits.max_head + options.limits.max_body + kReadChunk;
   char buf[kReadChunk];
   if (c->in.empty()) c->started = Clock::now();
