@@ -91,11 +91,13 @@ ensure_nginx() {
 
 # Node.js and npm for the dashboard's libraries and the browser tests: the
 # machine's own if present, else Debian's (Node 18 on Debian 12, 20 on 13).
-node_packages() { command -v node >/dev/null && command -v npm >/dev/null || echo nodejs npm; }
-ensure_node() {
-  local need
-  need=$(node_packages)
-  [ -z "$need" ] || install_missing $need
+# The packages to install: "node" (the demo, which needs no npm) or "npm"
+# (the tests).
+node_packages() {
+  local want=()
+  command -v node >/dev/null || want+=(nodejs)
+  [ "$1" = npm ] && ! command -v npm >/dev/null && want+=(npm)
+  echo "${want[@]}"
 }
 
 # Debian's Chromium for the browser tests (playwright-core drives it; no
@@ -104,15 +106,25 @@ chromium_package() { [ -x /usr/bin/chromium ] || echo chromium; }
 
 # npm_install [dev]: the dashboard's npm packages from the lock file; with
 # "dev" also the test tools (playwright-core, axe-core). Never a browser.
+# Without npm on the machine, the runtime packages alone come straight from
+# the registry, checked against the lock file (scripts/fetch-web-libs.mjs).
 npm_install() {
-  ensure_node
   local web=$repo/web marker=uplot flags=(--omit=dev)
   if [ "${1:-}" = dev ]; then marker=playwright-core; flags=(); fi
-  if [ ! -d "$web/node_modules/$marker" ] || [ "$web/package-lock.json" -nt "$web/node_modules" ]; then
+  [ ! -d "$web/node_modules/$marker" ] || [ "$web/package-lock.json" -nt "$web/node_modules" ] || return 0
+  command -v node >/dev/null || die "Node.js is missing: install Debian's nodejs (apt-get install nodejs) and run this again."
+  [ "$(node -p 'parseInt(process.versions.node)')" -ge 18 ] ||
+    die "Node.js $(node --version) is too old: the dashboard's tools need 18 or later (Debian 12's nodejs is 18)."
+  if command -v npm >/dev/null; then
     (cd "$web" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error "${flags[@]}") ||
       die "npm ci failed in web/ (it needs the npm registry); the dashboard's libraries are missing."
-    touch "$web/node_modules"
+  elif [ "${1:-}" = dev ]; then
+    die "npm is missing: install Debian's npm (apt-get install npm) and run this again."
+  else
+    node --no-warnings "$repo/scripts/fetch-web-libs.mjs" "$web" ||
+      die "the dashboard's libraries could not be fetched from the npm registry (see above)."
   fi
+  touch "$web/node_modules"
 }
 
 # build DIR [cmake args...] [-- targets...]: configure once, then build
