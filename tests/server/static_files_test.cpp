@@ -38,6 +38,18 @@ class WebFolder {
   std::filesystem::path root_;
 };
 
+// A server on such a folder.
+class StaticFilesHttpTest : public ::testing::Test {
+ protected:
+  static ServerOptions options(const WebFolder& web) {
+    ServerOptions o = testing::test_options();
+    o.web_dir = web.path();
+    return o;
+  }
+  WebFolder web;
+  TestServer s{options(web)};
+};
+
 TEST(StaticFilesTest, TheListServesTheDashboardAndItsLibrariesOnly) {
   for (const char* p : {"/", "/index.html", "/app.js", "/style.css", "/node_modules/uplot/dist/uPlot.iife.min.js",
                         "/node_modules/katex/dist/katex.min.css", "/node_modules/katex/dist/fonts/KaTeX_Size1-Regular.woff"}) {
@@ -56,11 +68,7 @@ TEST(StaticFilesTest, TheListServesTheDashboardAndItsLibrariesOnly) {
   EXPECT_TRUE(served_file("/node_modules/katex/dist/fonts/KaTeX_Main-Regular.woff2")->library);
 }
 
-TEST(StaticFilesTest, OverHttpEachKindIsServedOrAnswered404) {
-  WebFolder web;
-  ServerOptions o = testing::test_options();
-  o.web_dir = web.path();
-  TestServer s(o);
+TEST_F(StaticFilesHttpTest, EachKindIsServedOrAnswered404) {
   auto c = s.client();
   for (const char* p : {"/", "/app.js", "/style.css", "/node_modules/uplot/dist/uPlot.iife.min.js",
                         "/node_modules/uplot/dist/uPlot.min.css", "/node_modules/katex/dist/katex.min.js",
@@ -87,11 +95,7 @@ TEST(StaticFilesTest, OverHttpEachKindIsServedOrAnswered404) {
   EXPECT_EQ(c.Get("/node_modules/katex/dist/fonts/KaTeX_Main-Regular.woff2")->get_header_value("Content-Type"), "font/woff2");
 }
 
-TEST(StaticFilesTest, EveryAnswerCarriesTheSecurityHeadersAndApiAnswersAreNotStored) {
-  WebFolder web;
-  ServerOptions o = testing::test_options();
-  o.web_dir = web.path();
-  TestServer s(o);
+TEST_F(StaticFilesHttpTest, EveryAnswerCarriesTheSecurityHeadersAndApiAnswersAreNotStored) {
   auto c = s.client();
   for (const char* p : {"/", "/api/health", "/api/schema", "/api/nothing", "/package.json"}) {
     auto r = c.Get(p);
