@@ -180,7 +180,10 @@ TEST_F(TransportTest, ContinueIsSentBeforeTheBodyAndHalfCloseStillGetsTheAnswer)
   const std::string all = read_all(fd);
   ::close(fd);
   EXPECT_EQ(all.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << all;
-  EXPECT_NE(all.find("Connection: close\r\n\r\n3"), std::string::npos) << all;
+  // The body, whole; the connection then closes (read_all returned). Whether
+  // the answer says "close" or "keep-alive" depends on whether the FIN came
+  // in before the body was parsed, which the test does not control.
+  EXPECT_EQ(all.substr(all.size() - 5), "\r\n\r\n3") << all;
 }
 
 TEST_F(TransportTest, ARequestThatStallsIsAnswered408AndClosed) {
