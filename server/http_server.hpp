@@ -31,7 +31,7 @@ struct ServerOptions {
   std::string lessons_dir;  // experiment files listed by GET /api/lessons; empty: none
   std::size_t max_sessions = 256;
   std::size_t max_streams = 256;
-  std::size_t extra_workers = 16;  // workers beyond the stream cap, for other requests
+  std::size_t extra_workers = 16;  // the transport's workers: they answer every request but the streams, which cost none
   std::chrono::seconds idle_timeout{300};
   std::size_t max_body_bytes = 16 * 1024;
   Params defaults;      // what a new session starts from before its own keys
