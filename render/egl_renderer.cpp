@@ -27,7 +27,13 @@ class EglRenderer final : public Renderer {
       eglMakeCurrent(dpy_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
       eglDestroyContext(dpy_, ctx_);
     }
-    if (dpy_ != EGL_NO_DISPLAY) eglTerminate(dpy_);
+    // The display is not terminated: Mesa unloads its driver in eglTerminate,
+    // and what the driver keeps for its own life becomes unreachable then
+    // (LeakSanitizer reports it from an unloaded module). The surfaceless
+    // display is one per process: the next renderer gets the same handle back
+    // from eglGetPlatformDisplayEXT and eglInitialize on it is a no-op, so
+    // renderers made one after another do not add up.
+    eglReleaseThread();
   }
 
   bool init(std::string& error) {
