@@ -8,7 +8,7 @@
 #include <atomic>
 
 #include "io/io.hpp"
-#include "server/session.hpp"  // random_hex
+#include "server/ids.hpp"
 
 namespace usv::server {
 
@@ -60,26 +60,27 @@ void BatchRunner::stop() {
   for (auto& t : workers_) t.join();
 }
 
-SubmitResult BatchRunner::submit(std::vector<Params> runs, std::vector<std::vector<double>> values,
+Outcome<SubmittedJob> BatchRunner::submit(std::vector<Params> runs, std::vector<std::vector<double>> values,
                                  std::optional<Overrides> comparison, std::vector<std::string> columns,
                                  nlohmann::json axes, const std::string& client) {
   const long long total = static_cast<long long>(runs.size());
   if (total > options_.max_runs_per_job) {
-    return {"", "", 400, "A sweep may hold at most " + std::to_string(options_.max_runs_per_job) + " runs; this one has " +
-                         std::to_string(total) + "."};
+    return Error::invalid("A sweep may hold at most " + std::to_string(options_.max_runs_per_job) +
+                          " runs; this one has " + std::to_string(total) + ".");
   }
   std::lock_guard lock(m_);
-  if (stopping_) return {"", "", 503, "The server is stopping."};
+  if (stopping_) return Error::of(ErrorKind::kBusy, "The server is stopping.");
   drop_old_locked(SteadyClock::now());
   const std::size_t mine = static_cast<std::size_t>(
       std::count_if(queue_.begin(), queue_.end(), [&](const auto& j) { return j->client == client; }));
   if (mine >= options_.max_jobs_per_client) {
-    return {"", "", 429, "You already have " + std::to_string(mine) +
-                         " sweeps queued or running (the most a client may have): wait for one or cancel it."};
+    return Error::of(ErrorKind::kClientLimit,
+                     "You already have " + std::to_string(mine) +
+                         " sweeps queued or running (the most a client may have): wait for one or cancel it.");
   }
   if (queue_.size() >= options_.max_jobs) {
-    return {"", "", 503, "The server already runs its maximum of " + std::to_string(options_.max_jobs) +
-                         " sweeps; try again when one has finished."};
+    return Error::of(ErrorKind::kBusy, "The server already runs its maximum of " + std::to_string(options_.max_jobs) +
+                                           " sweeps; try again when one has finished.");
   }
   auto job = std::make_shared<Job>();
   do {
@@ -97,15 +98,18 @@ SubmitResult BatchRunner::submit(std::vector<Params> runs, std::vector<std::vect
   jobs_[job->id] = job;
   if (job->active()) queue_.push_back(job);
   work_cv_.notify_all();
-  return {job->id, job->token, 202, ""};
+  return SubmittedJob{job->id, job->token};
 }
 
-int BatchRunner::cancel(const std::string& id, const std::string& token) {
+std::optional<Error> BatchRunner::cancel(const std::string& id, const std::string& token) {
   std::lock_guard lock(m_);
   auto it = jobs_.find(id);
-  if (it == jobs_.end()) return 404;
+  if (it == jobs_.end()) return Error::of(ErrorKind::kNotFound, "No sweep with id '" + id + "'.");
   Job& job = *it->second;
-  if (!same_token(token, job.token)) return 403;
+  if (!same_token(token, job.token)) {
+    return Error::of(token.empty() ? ErrorKind::kUnauthorized : ErrorKind::kForbidden,
+                     "Cancelling needs 'Authorization: Bearer <token>' with the token POST /api/sweeps returned.");
+  }
   if (job.active()) {
     job.status = JobStatus::kCancelled;
     job.cancelled = true;
@@ -114,7 +118,7 @@ int BatchRunner::cancel(const std::string& id, const std::string& token) {
     std::erase(queue_, it->second);
     change_cv_.notify_all();
   }
-  return 200;
+  return std::nullopt;
 }
 
 std::optional<SweepJobView> BatchRunner::view(const std::string& id, long long rows_from) const {

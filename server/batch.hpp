@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/outcome.hpp"
 #include "sim/comparison.hpp"
 #include "sim/sweep.hpp"
 
@@ -51,11 +52,9 @@ struct SweepJobView {
   std::uint64_t version = 0;  // bumps on every finished run and status change
 };
 
-struct SubmitResult {
-  std::string id;  // empty on refusal
+struct SubmittedJob {
+  std::string id;
   std::string token;  // for cancelling, given to the submitter only
-  int http_status = 202;
-  std::string error;
 };
 
 class BatchRunner {
@@ -66,14 +65,15 @@ class BatchRunner {
   BatchRunner& operator=(const BatchRunner&) = delete;
 
   // A job of `runs` (their swept values beside each, for the rows); refused
-  // with 429 beyond the client's jobs, 503 beyond the server's, 400 beyond
-  // the runs a job may hold.
-  SubmitResult submit(std::vector<Params> runs, std::vector<std::vector<double>> values,
+  // beyond the client's jobs (a client limit), the server's (busy), or the
+  // runs a job may hold (invalid).
+  Outcome<SubmittedJob> submit(std::vector<Params> runs, std::vector<std::vector<double>> values,
                       std::optional<Overrides> comparison, std::vector<std::string> columns, nlohmann::json axes,
                       const std::string& client);
   // Stops a queued or running job (the runs done keep their rows), if
-  // `token` is the job's. 404 unknown, 403 another token, 200 done.
-  int cancel(const std::string& id, const std::string& token);
+  // `token` is the job's: not found, unauthorized (no token) or forbidden
+  // (another one) otherwise.
+  std::optional<Error> cancel(const std::string& id, const std::string& token);
   // The job, with its rows from `rows_from` on; nullopt if unknown (or dropped).
   std::optional<SweepJobView> view(const std::string& id, long long rows_from = 0) const;
   // Blocks until the job's version differs from `seen` or `deadline`.

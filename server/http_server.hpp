@@ -1,49 +1,25 @@
-// The HTTP API over the session manager, on the server's own transport
-// (server/http_transport.hpp).
+// The server, composed: the service (server/service.hpp) under the HTTP
+// routes (server/routes.hpp), on the server's own transport
+// (server/http_transport.hpp) with the stream hub (server/stream_hub.hpp).
+// usv_server_main makes one; docs/ARCHITECTURE.md draws the layers.
 #pragma once
 
-#include <chrono>
-#include <cstdint>
-#include <functional>
 #include <memory>
 #include <string>
-#include <vector>
 
-#include "server/batch.hpp"
-#include "server/session_manager.hpp"
+#include "server/service.hpp"
 
 namespace usv::server {
 
-// What a frame shows of a session (its sample, parameters and trail), and
-// at what size.
-struct FrameRequest : Session::FrameState {
-  int width_px;
-  int height_px;
-};
-// Renders a frame as PNG bytes; empty on failure with the reason in `error`.
-// Supplied by main() (the OSMesa render thread), so this library needs no GL.
-using FrameFunction = std::function<std::vector<std::uint8_t>(const FrameRequest&, std::string& error)>;
-
-struct ServerOptions {
+struct ServerOptions : ServiceOptions {
   std::string host = "127.0.0.1";
   int port = 8080;  // 0: any free port
   std::string web_dir;  // static files; empty: none
-  std::string lessons_dir;  // experiment files listed by GET /api/lessons; empty: none
-  std::size_t max_sessions = 256;
-  std::size_t max_streams = 256;
   std::size_t extra_workers = 16;  // the transport's workers: they answer every request but the streams, which cost none
-  std::chrono::seconds idle_timeout{300};
   std::size_t max_body_bytes = 16 * 1024;
-  Params defaults;      // what a new session starts from before its own keys
-  FrameFunction frame;  // optional
-  BatchOptions batch;   // POST /api/sweeps
-  std::size_t max_batch_runs = 2;        // POST /api/runs answered at once; beyond: 503
-  // Behind a reverse proxy (deploy/): this server's id, 0..255, the first two
-  // hex digits of every session and sweep id it makes (-1: none), and the
-  // proxy's address, whose X-Forwarded-For names the client (empty: none).
-  int server_id = -1;
+  // Behind a reverse proxy (deploy/): the proxy's address, whose
+  // X-Forwarded-For names the client (empty: none).
   std::string proxy;
-  long long max_batch_samples = 2000000;  // samples of one run of /api/runs or /api/sweeps
 };
 
 class HttpServer {
@@ -61,9 +37,9 @@ class HttpServer {
   void stop();
   bool is_running() const;
 
-  SessionManager& sessions();
-  BatchRunner& batch();
-  std::size_t open_streams() const;
+  Service& service();
+  SessionManager& sessions() { return service().manager(); }
+  BatchRunner& batch() { return service().batch(); }
 
  private:
   struct Impl;

@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <random>
 
 #include "scene/scene_builder.hpp"
+#include "server/ids.hpp"
 
 namespace usv::server {
 namespace {
@@ -33,23 +33,6 @@ std::optional<Action> parse_action(const std::string& text) {
   if (text == "reset") return Action::kReset;
   if (text == "step") return Action::kStep;
   return std::nullopt;
-}
-
-std::string random_id(const std::string& prefix) { return prefix + random_hex((16 - prefix.size()) / 2); }
-
-std::string random_hex(std::size_t bytes) {
-  std::random_device rd;  // libstdc++: the OS's generator (getrandom/urandom)
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out;
-  for (std::size_t i = 0; i < bytes; i += 4) {
-    const unsigned v = rd();
-    for (std::size_t b = 0; b < 4 && i + b < bytes; ++b) {
-      const unsigned byte = (v >> (8 * b)) & 0xffu;
-      out += kHex[byte >> 4];
-      out += kHex[byte & 0xf];
-    }
-  }
-  return out;
 }
 
 Session::Session(std::string id, std::string token, std::string label, const Params& params,
@@ -170,13 +153,6 @@ void Session::apply_event_locked(ExperimentEvent e, Clock::time_point now) {
   changed();
 }
 
-bool same_token(const std::string& a, const std::string& b) {
-  if (a.size() != b.size()) return false;
-  unsigned diff = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned>(a[i] ^ b[i]);
-  return diff == 0;
-}
-
 bool Session::token_matches(const std::string& token) const { return same_token(token, token_); }
 
 void Session::reanchor(Clock::time_point now) {
@@ -287,11 +263,12 @@ std::vector<ParamError> Session::patch_params(const std::function<std::vector<Pa
   return {};
 }
 
-ControlResult Session::control(Action action, std::optional<double> time_scale, Clock::time_point now) {
+std::optional<Error> Session::control(Action action, std::optional<double> time_scale, Clock::time_point now) {
   std::lock_guard lock(m_);
   if (time_scale && !time_scale_ok(*time_scale)) {
-    return {400, "time_scale must be a number from " + format_number(kMinTimeScale) + " to " + format_number(kMaxTimeScale) + ".",
-            "time_scale"};
+    return Error::invalid("time_scale must be a number from " + format_number(kMinTimeScale) + " to " +
+                              format_number(kMaxTimeScale) + ".",
+                          "time_scale");
   }
   auto event = [](EventKind kind) {
     ExperimentEvent e;
@@ -361,13 +338,13 @@ bool Session::clear_comparison() {
   return true;
 }
 
-ControlResult Session::swap_comparison() {
+std::optional<Error> Session::swap_comparison() {
   std::lock_guard lock(m_);
-  if (!run_->has_comparison()) return {409, "This session has no comparison to swap with.", ""};
+  if (!run_->has_comparison()) return Error::of(ErrorKind::kConflict, "This session has no comparison to swap with.");
   if (run_->comparison()->status() != RunStatus::kRunning) {
-    return {409, "The comparison has diverged: reset the session, then swap.", ""};
+    return Error::of(ErrorKind::kConflict, "The comparison has diverged: reset the session, then swap.");
   }
-  if (status_ == SessionStatus::kDiverged) return {409, "The main loop has diverged: reset the session, then swap.", ""};
+  if (status_ == SessionStatus::kDiverged) return Error::of(ErrorKind::kConflict, "The main loop has diverged: reset the session, then swap.");
   ExperimentEvent e;
   e.kind = EventKind::kSwap;
   apply_event_locked(std::move(e), kNoPacing);

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "server/outcome.hpp"
 #include "server/sample_ring.hpp"
 #include "sim/comparison.hpp"
 #include "sim/experiment.hpp"
@@ -96,12 +97,6 @@ struct StreamBatch : SessionStatusView {
   bool changed = false;          // false: nothing new since the cursor (heartbeat)
 };
 
-struct ControlResult {
-  int http_status = 200;
-  std::string error;
-  std::string key;  // the field at fault, with an error
-};
-
 enum class Action { kNone, kPause, kResume, kReset, kStep };
 // The action named `text` ("pause", "resume", "reset", "step"), if it is one.
 std::optional<Action> parse_action(const std::string& text);
@@ -134,7 +129,8 @@ class Session {
   // problem the copy becomes the request: live keys apply between two steps,
   // the others on reset. On a problem nothing changes.
   std::vector<ParamError> patch_params(const std::function<std::vector<ParamError>(Params&)>& edit);
-  ControlResult control(Action action, std::optional<double> time_scale, Clock::time_point now);
+  // nullopt when done; an invalid time scale is refused and changes nothing.
+  std::optional<Error> control(Action action, std::optional<double> time_scale, Clock::time_point now);
 
   // The comparison lane (sim/comparison.hpp). set_comparison starts or
   // replaces it (a copy of the main loop at this sample, or a new run at
@@ -146,8 +142,9 @@ class Session {
   std::optional<std::vector<ParamError>> edit_comparison(
       const std::function<std::vector<ParamError>(Overrides&)>& edit);
   bool clear_comparison();  // false: there was none
-  // The comparison becomes the main loop and the main loop the comparison.
-  ControlResult swap_comparison();
+  // The comparison becomes the main loop and the main loop the comparison;
+  // a conflict without a comparison or with either loop diverged.
+  std::optional<Error> swap_comparison();
 
   SessionView view() const;
   // The rows after `after_k` up to `up_to_k` (the newest when negative), at
@@ -259,13 +256,5 @@ class Session {
   Clock::time_point last_used_;
   int streams_open_ = 0;
 };
-
-// 128 random bits or more, hex-encoded, from the OS's generator.
-std::string random_hex(std::size_t bytes);
-// An id of 16 hex digits: `prefix` (a server's id, 0 or 2 digits, so that a
-// reverse proxy can route by it), then random ones.
-std::string random_id(const std::string& prefix);
-// Compares two tokens in a time that says nothing about where they differ.
-bool same_token(const std::string& a, const std::string& b);
 
 }  // namespace usv::server

@@ -1,5 +1,7 @@
 #include "server/session_manager.hpp"
 
+#include "server/ids.hpp"
+
 namespace usv::server {
 
 std::shared_ptr<Session> SessionManager::add(

@@ -78,14 +78,14 @@ TEST_F(ComparisonSessionTest, PauseStepAndResetMoveBothLoopsTogether) {
   SessionManager m(options());
   auto s = m.create(Params{}, "", t0, Overrides::unquantized());
   m.tick(t0 + 100ms);
-  ASSERT_EQ(s->control(Action::kPause, std::nullopt, t0 + 100ms).http_status, 200);
+  ASSERT_FALSE(s->control(Action::kPause, std::nullopt, t0 + 100ms));
   m.tick(t0 + 500ms);
   ASSERT_EQ(s->view().sample.k, 100);
-  ASSERT_EQ(s->control(Action::kStep, std::nullopt, t0 + 500ms).http_status, 200);
+  ASSERT_FALSE(s->control(Action::kStep, std::nullopt, t0 + 500ms));
   SessionView v = s->view();
   EXPECT_EQ(v.sample.k, 101);
   EXPECT_EQ(v.cmp_sample.k, 101);
-  ASSERT_EQ(s->control(Action::kReset, std::nullopt, t0 + 600ms).http_status, 200);
+  ASSERT_FALSE(s->control(Action::kReset, std::nullopt, t0 + 600ms));
   v = s->view();
   EXPECT_EQ(v.sample.k, 0);
   EXPECT_EQ(v.cmp_sample.k, 0);
@@ -130,7 +130,11 @@ TEST_F(ComparisonSessionTest, TheComparisonDivergesAloneAndSaysSo) {
   const json event = stream_event_json(v.id, v.label, b);
   EXPECT_TRUE(event["samples"]["cmp_psi"].back().is_null());
   EXPECT_EQ(event["comparison"]["status"], "diverged");
-  EXPECT_EQ(s->swap_comparison().http_status, 409);
+  {
+    const auto refused = s->swap_comparison();
+    ASSERT_TRUE(refused);
+    EXPECT_EQ(refused->kind, ErrorKind::kConflict);
+  }
 }
 
 TEST_F(ComparisonSessionTest, BadOverridesAndMainChangesTheComparisonCannotRunWithChangeNothing) {
@@ -164,7 +168,7 @@ TEST_F(ComparisonSessionTest, SwapExchangesTheLoopsAndTheirHistories) {
   auto s = m.create(Params{}, "", t0, o);
   m.tick(t0 + 700ms);
   const StreamBatch before = everything(*s);
-  ASSERT_EQ(s->swap_comparison().http_status, 200);
+  ASSERT_FALSE(s->swap_comparison());
   const StreamBatch after = everything(*s);
   ASSERT_EQ(after.ks, before.ks);
   for (std::size_t i = 0; i < after.ks.size(); ++i) {

@@ -26,7 +26,7 @@ TEST_F(PacerTest, AdvancesToWhereTheClockSaysAtTheTimeScale) {
   auto s = m.create(Params{}, "", t0);
   m.tick(t0 + 100ms);
   EXPECT_EQ(s->view().sample.k, 100);  // dt = 1 ms
-  ASSERT_EQ(s->control(Action::kNone, 10.0, t0 + 100ms).http_status, 200);
+  ASSERT_FALSE(s->control(Action::kNone, 10.0, t0 + 100ms));
   m.tick(t0 + 150ms);
   EXPECT_EQ(s->view().sample.k, 600);  // 50 ms at 10x
   EXPECT_EQ(s->view().resyncs, 0);

@@ -56,7 +56,7 @@ TEST(StreamEventWriterTest, ReusingItsDocumentSendsWhatAFreshBuildWould) {
                  p.dt = 0.01;  // unstable for the paper's gains, on reset
                  return std::vector<ParamError>{};
                }).empty());
-  ASSERT_EQ(s.control(Action::kReset, std::nullopt, at).http_status, 200);
+  ASSERT_FALSE(s.control(Action::kReset, std::nullopt, at));
   for (int i = 0; i < 200 && s.view().status != SessionStatus::kDiverged; ++i) step(100ms);
   ASSERT_EQ(s.view().status, SessionStatus::kDiverged);
   check(9, "diverged, with a reason");
@@ -64,7 +64,7 @@ TEST(StreamEventWriterTest, ReusingItsDocumentSendsWhatAFreshBuildWould) {
                  p.dt = 0.001;
                  return std::vector<ParamError>{};
                }).empty());
-  ASSERT_EQ(s.control(Action::kReset, std::nullopt, at).http_status, 200);
+  ASSERT_FALSE(s.control(Action::kReset, std::nullopt, at));
   step(33ms);
   check(9, "running again: the reason is gone");
   check(9, "nothing new");

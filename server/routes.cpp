@@ -1,0 +1,359 @@
+// The HTTP routes: each parses its request (server/requests.hpp), calls one
+// operation of the service (server/service.hpp) and renders what it gives
+// (server/views.hpp). The one table from an error's kind to a status is here.
+#include "server/routes.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "io/experiment.hpp"
+#include "io/io.hpp"
+#include "server/requests.hpp"
+#include "server/static_files.hpp"
+#include "server/stream_limits.hpp"
+#include "server/views.hpp"
+
+namespace usv::server {
+namespace {
+
+using http::Request;
+using http::Response;
+
+constexpr auto kWaitSlice = std::chrono::milliseconds(50);  // a sweep's event stream notices stop() this fast
+
+int status_of(ErrorKind kind) {
+  switch (kind) {
+    case ErrorKind::kInvalid: return 400;
+    case ErrorKind::kNotFound: return 404;
+    case ErrorKind::kUnauthorized: return 401;
+    case ErrorKind::kForbidden: return 403;
+    case ErrorKind::kConflict: return 409;
+    case ErrorKind::kBusy: return 503;
+    case ErrorKind::kClientLimit: return 429;
+    case ErrorKind::kTooLarge: return 413;
+  }
+  return 500;
+}
+
+void send_json(Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
+}
+
+void send_error(Response& res, const Error& e) {
+  if (!e.params.empty()) return send_json(res, status_of(e.kind), io::errors_to_json(e.params));
+  json body = {{"error", e.message}};
+  if (!e.key.empty()) body["key"] = e.key;
+  send_json(res, status_of(e.kind), body);
+}
+
+// Renders a result with `status` by `render`, or the error.
+template <class T, class Render>
+void answer(Response& res, const Outcome<T>& outcome, int status, Render render) {
+  if (!outcome) return send_error(res, outcome.error());
+  send_json(res, status, render(outcome.value()));
+}
+
+// The route's body as a JSON object, then `then` with it; or the parse error.
+template <class Then>
+void with_body(const Request& req, Response& res, bool allow_empty, Then then) {
+  auto body = parse_body(req.body, allow_empty);
+  if (!body) return send_error(res, body.error());
+  then(*body);
+}
+
+// The token of "Authorization: Bearer <token>"; empty when there is none.
+std::string bearer(const Request& req) {
+  static constexpr std::string_view kBearer = "Bearer ";
+  const std::string auth = req.get_header_value("Authorization");
+  return auth.rfind(kBearer, 0) == 0 ? auth.substr(kBearer.size()) : "";
+}
+
+// A whole-number query parameter in [lo, hi], or `fallback` when absent.
+Outcome<int> query_int(const Request& req, const char* name, int lo, int hi, int fallback) {
+  if (!req.has_param(name)) return fallback;
+  const std::string v = req.get_param_value(name);
+  try {
+    std::size_t used = 0;
+    const long n = std::stol(v, &used);
+    if (used == v.size() && n >= lo && n <= hi) return static_cast<int>(n);
+  } catch (...) {
+  }
+  return Error::invalid(std::string(name) + " must be a whole number from " + std::to_string(lo) + " to " +
+                            std::to_string(hi) + ".",
+                        name);
+}
+
+void start_event_stream(Response& res) {
+  res.set_header("Content-Type", "text/event-stream");
+  res.set_header("Cache-Control", "no-store");
+  res.set_header("X-Accel-Buffering", "no");
+}
+
+const std::string& id_of(const Request& req) { return req.matches[1]; }
+
+class Routes {
+ public:
+  Routes(http::Transport& http, const RouteContext& c) : http_(http), c_(c) {}
+  void sessions();
+  void comparison();
+  void batch();
+  void streams();
+  void files();
+
+ private:
+  Service& service() { return c_.service; }
+  // A change of the session in the path: its token checked (a stranger
+  // learns nothing from a bad body), then `then` with the body.
+  template <class Then>
+  void changing(const Request& req, Response& res, bool allow_empty, Then then) {
+    if (auto s = service().session_to_change(id_of(req), bearer(req), Clock::now()); !s) return send_error(res, s.error());
+    with_body(req, res, allow_empty, then);
+  }
+  // Who asked: the peer, or behind the configured proxy the last address
+  // of X-Forwarded-For (the one the proxy itself saw), so that per-client
+  // limits count the class's devices, not the proxy.
+  std::string client_of(const Request& req) const;
+
+  http::Transport& http_;
+  RouteContext c_;
+};
+
+std::string Routes::client_of(const Request& req) const {
+  if (c_.proxy.empty() || req.remote_addr != c_.proxy) return req.remote_addr;
+  const std::string fwd = req.get_header_value("X-Forwarded-For");
+  const auto comma = fwd.rfind(',');
+  std::string last = comma == std::string::npos ? fwd : fwd.substr(comma + 1);
+  last.erase(0, last.find_first_not_of(' '));
+  last.erase(last.find_last_not_of(' ') + 1);
+  return last.empty() ? req.remote_addr : last;
+}
+
+void Routes::sessions() {
+  http_.route("GET", "/api/health", [this](const Request&, Response& res) {
+    const Health h = service().health(Clock::now());
+    const StreamHub::Counters c = c_.hub.counters();
+    send_json(res, 200, {{"status", "ok"}, {"sessions", h.sessions}, {"streams", h.streams}, {"uptime_s", h.uptime_s},
+                         {"server_id", h.server_id < 0 ? json(nullptr) : json(h.server_id)},
+                         {"events", {{"sent", c.events_sent}, {"encoded", c.events_encoded},
+                                     {"skipped", c.events_skipped}, {"dropped_slow", c.dropped_slow}}}});
+  });
+  http_.route("GET", "/api/schema",
+              [schema = schema_json(service().options().defaults, service().options().batch).dump()](
+                  const Request&, Response& res) { res.set_content(schema, "application/json"); });
+  http_.route("POST", "/api/sessions", [this](const Request& req, Response& res) {
+    with_body(req, res, true, [&](const json& body) {
+      auto request = parse_new_session(body, service().options().defaults);
+      if (!request) return send_error(res, request.error());
+      answer(res, service().create_session(std::move(*request), Clock::now()), 201, [](const auto& s) {
+        json a = detail_json(s->view());
+        a["token"] = s->token();  // only the creator ever sees it
+        a["stream"] = "/api/sessions/" + s->id() + "/stream";
+        return a;
+      });
+    });
+  });
+  http_.route("GET", "/api/sessions", [this](const Request&, Response& res) {
+    json list = json::array();
+    for (const auto& s : service().sessions()) list.push_back(summary_json(s->view()));
+    send_json(res, 200, {{"sessions", list}});
+  });
+  http_.route("GET", R"(/api/sessions/([0-9a-f]+))", [this](const Request& req, Response& res) {
+    answer(res, service().session(id_of(req)), 200, [](const auto& s) {
+      s->touch(Clock::now());
+      return detail_json(s->view());
+    });
+  });
+  http_.route("GET", R"(/api/sessions/([0-9a-f]+)/experiment)", [this](const Request& req, Response& res) {
+    const auto x = service().experiment(id_of(req));
+    if (!x) return send_error(res, x.error());
+    res.set_header("Content-Disposition", "attachment; filename=\"usv-experiment-" + id_of(req) + ".json\"");
+    res.set_content(io::experiment_to_json(*x).dump(1), "application/json");
+  });
+  http_.route("GET", "/api/lessons", [this](const Request&, Response& res) {
+    json list = json::array();
+    for (const auto& [id, x] : service().lessons()) list.push_back({{"id", id}, {"title", x.title}, {"description", x.description}});
+    send_json(res, 200, {{"lessons", list}});
+  });
+  http_.route("GET", R"(/api/lessons/([a-z0-9-]+))", [this](const Request& req, Response& res) {
+    answer(res, service().lesson(id_of(req)), 200, [](const Experiment& x) { return io::experiment_to_json(x); });
+  });
+  http_.route("DELETE", R"(/api/sessions/([0-9a-f]+))", [this](const Request& req, Response& res) {
+    const auto done = service().delete_session(id_of(req), bearer(req), Clock::now());
+    if (!done) return send_error(res, done.error());
+    res.status = 204;
+  });
+  http_.route("PATCH", R"(/api/sessions/([0-9a-f]+)/params)", [this](const Request& req, Response& res) {
+    changing(req, res, false, [&](const json& body) {
+      answer(res, service().patch_params(id_of(req), bearer(req), params_edit(body), Clock::now()), 200, state_json);
+    });
+  });
+  http_.route("POST", R"(/api/sessions/([0-9a-f]+)/control)", [this](const Request& req, Response& res) {
+    changing(req, res, false, [&](const json& body) {
+      auto request = parse_control(body);
+      if (!request) return send_error(res, request.error());
+      answer(res, service().control(id_of(req), bearer(req), *request, Clock::now()), 200, state_json);
+    });
+  });
+  http_.route("GET", R"(/api/sessions/([0-9a-f]+)/frame\.png)", [this](const Request& req, Response& res) {
+    if (auto s = service().session(id_of(req)); !s) return send_error(res, s.error());
+    if (!service().options().frame) return send_error(res, Error::of(ErrorKind::kBusy, "This server was started without a renderer."));
+    const auto w = query_int(req, "width", 16, 2048, 640);
+    if (!w) return send_error(res, w.error());
+    const auto h = query_int(req, "height", 16, 2048, 480);
+    if (!h) return send_error(res, h.error());
+    const auto png = service().frame(id_of(req), *w, *h, Clock::now());
+    if (!png) return send_error(res, png.error());
+    res.set_content(std::string(png->begin(), png->end()), "image/png");
+  });
+}
+
+// The comparison lane: PUT sets (or replaces) it, with the overrides in the
+// body (an empty body: the default, chi = 0); PATCH changes some of its
+// overrides (null removes one); DELETE removes it; swap exchanges it with
+// the main loop.
+void Routes::comparison() {
+  static const std::string kPath = R"(/api/sessions/([0-9a-f]+)/comparison)";
+  http_.route("PUT", kPath, [this](const Request& req, Response& res) {
+    changing(req, res, true, [&](const json& body) {
+      const auto o = parse_comparison(body, req.body.empty());
+      if (!o) return send_error(res, o.error());
+      answer(res, service().set_comparison(id_of(req), bearer(req), *o, Clock::now()), 200, state_json);
+    });
+  });
+  http_.route("PATCH", kPath, [this](const Request& req, Response& res) {
+    changing(req, res, false, [&](const json& body) {
+      answer(res, service().edit_comparison(id_of(req), bearer(req), overrides_edit(body), Clock::now()), 200, state_json);
+    });
+  });
+  http_.route("DELETE", kPath, [this](const Request& req, Response& res) {
+    const auto done = service().clear_comparison(id_of(req), bearer(req), Clock::now());
+    if (!done) return send_error(res, done.error());
+    res.status = 204;
+  });
+  http_.route("POST", kPath + "/swap", [this](const Request& req, Response& res) {
+    answer(res, service().swap_comparison(id_of(req), bearer(req), Clock::now()), 200, state_json);
+  });
+}
+
+// POST /api/runs (one complete run, answered at once) and /api/sweeps (a job
+// for the batch workers, with progress over SSE).
+void Routes::batch() {
+  http_.route("POST", "/api/runs", [this](const Request& req, Response& res) {
+    with_body(req, res, true, [&](const json& body) {
+      const auto request = parse_run(body, service().options());
+      if (!request) return send_error(res, request.error());
+      answer(res, service().run(*request), 200, [](const json& a) { return a; });
+    });
+  });
+  http_.route("POST", "/api/sweeps", [this](const Request& req, Response& res) {
+    with_body(req, res, false, [&](const json& body) {
+      const auto request = parse_sweep(body, service().options());
+      if (!request) return send_error(res, request.error());
+      answer(res, service().submit_sweep(*request, client_of(req)), 202, [this](const SubmittedJob& job) {
+        json a = sweep_json(*service().sweep(job.id));
+        a["token"] = job.token;
+        a["events"] = "/api/sweeps/" + job.id + "/events";
+        return a;
+      });
+    });
+  });
+  http_.route("GET", R"(/api/sweeps/([0-9a-f]+))", [this](const Request& req, Response& res) {
+    const auto v = service().sweep(id_of(req));
+    if (!v) return send_error(res, v.error());
+    if (req.has_param("format") && req.get_param_value("format") == "csv") {
+      std::string csv;
+      for (const std::string& c : v->columns) csv.append(csv.empty() ? "" : ",").append(c);
+      csv += '\n';
+      for (const json& row : v->rows) io::append_sweep_csv_row(csv, row);
+      return res.set_content(csv, "text/csv");
+    }
+    send_json(res, 200, sweep_json(*v));
+  });
+  http_.route("DELETE", R"(/api/sweeps/([0-9a-f]+))", [this](const Request& req, Response& res) {
+    answer(res, service().cancel_sweep(id_of(req), bearer(req)), 200, sweep_json);
+  });
+}
+
+void Routes::streams() {
+  http_.route("GET", R"(/api/sessions/([0-9a-f]+)/stream)", [this](const Request& req, Response& res) {
+    if (auto s = service().session(id_of(req)); !s) return send_error(res, s.error());
+    const auto rate = query_int(req, "rate", 1, kMaxEventRate, kDefaultEventRate);
+    if (!rate) return send_error(res, rate.error());
+    const auto samples_per_s = query_int(req, "samples_per_s", 1, kMaxSamplesPerSecond, kDefaultSamplesPerSecond);
+    if (!samples_per_s) return send_error(res, samples_per_s.error());
+    auto place = service().open_session_stream(id_of(req));
+    if (!place) return send_error(res, place.error());
+    const auto period = std::chrono::nanoseconds(1'000'000'000 / *rate);
+    const auto max_rows = static_cast<std::size_t>(std::max(1, (*samples_per_s + *rate - 1) / *rate));
+    start_event_stream(res);
+    // The head is out: the hub owns the socket from here on.
+    res.take_over = [this, p = *place, period, max_rows](int fd) {
+      c_.hub.add(fd, p.session, period, max_rows, [held = p.place]() mutable { held.reset(); });
+    };
+  });
+  http_.route("GET", R"(/api/sweeps/([0-9a-f]+)/events)", [this](const Request& req, Response& res) {
+    auto place = service().open_sweep_stream(id_of(req));
+    if (!place) return send_error(res, place.error());
+    start_event_stream(res);
+    res.provider = [this, id = id_of(req), held = place->place](const std::function<bool(std::string_view)>& write) {
+      // One event per change (at most every 100 ms): the runs done and the rows finished since the last.
+      long long sent = 0;  // rows sent so far
+      std::uint64_t seen = ~0ull;
+      while (!c_.stopping.load()) {
+        auto v = service().sweep(id, sent);
+        if (!v) return;
+        const bool finished = v->status == JobStatus::kDone || v->status == JobStatus::kCancelled;
+        if (v->version != seen) {
+          seen = v->version;
+          sent += static_cast<long long>(v->rows.size());
+          if (!write("data: " + sweep_json(*v).dump() + "\n\n") || finished) return;
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
+          continue;
+        }
+        service().batch().wait_change(id, seen, Clock::now() + kWaitSlice);
+      }
+    };
+  });
+}
+
+// The dashboard's files from static_files' list (registered last: every
+// other GET route comes first); 404 for everything else.
+void Routes::files() {
+  http_.route("GET", R"(/.*)", [this](const Request& req, Response& res) {
+    const std::optional<StaticFile> f = served_file(req.path);
+    std::ifstream in;
+    std::error_code ec;
+    if (const auto path = std::filesystem::path(c_.web_dir) / (f ? f->relative_path : "");
+        f && std::filesystem::is_regular_file(path, ec)) {
+      in.open(path, std::ios::binary);
+    }
+    if (!f || !in.is_open()) return send_error(res, Error::of(ErrorKind::kNotFound, "No such resource."));
+    std::string body((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    res.set_header("Cache-Control", std::string(cache_control(*f)));
+    res.set_content(std::move(body), f->content_type);
+  });
+}
+
+}  // namespace
+
+std::shared_ptr<const void> add_routes(http::Transport& http, const RouteContext& context) {
+  auto routes = std::make_shared<Routes>(http, context);
+  http.set_error_renderer([](Response& res, int status, const std::string& message) {
+    json body = {{"error", message}};
+    send_json(res, status, body);
+  });
+  // Every API answer is the state of a moment: never stored by a cache.
+  http.set_after([](const Request& req, Response& res) {
+    if (req.path.rfind("/api/", 0) == 0 && !res.has_header("Cache-Control")) res.set_header("Cache-Control", "no-store");
+  });
+  routes->sessions();
+  routes->comparison();
+  routes->batch();
+  routes->streams();
+  if (!context.web_dir.empty()) routes->files();
+  return routes;
+}
+
+}  // namespace usv::server

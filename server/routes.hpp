@@ -1,0 +1,26 @@
+// The HTTP API's routes over the service, on the server's own transport.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "server/http_transport.hpp"
+#include "server/service.hpp"
+#include "server/stream_hub.hpp"
+
+namespace usv::server {
+
+struct RouteContext {
+  Service& service;
+  StreamHub& hub;                    // takes over every stream's socket
+  const std::atomic<bool>& stopping;  // the server is stopping: answers in progress end
+  std::string proxy;                 // the reverse proxy's address (its X-Forwarded-For names the client); empty: none
+  std::string web_dir;               // the dashboard's files; empty: none served
+};
+
+// Registers every route on `http`. What it returns holds what the routes
+// refer to: keep it until the transport has stopped.
+std::shared_ptr<const void> add_routes(http::Transport& http, const RouteContext& context);
+
+}  // namespace usv::server

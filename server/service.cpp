@@ -1,0 +1,287 @@
+#include "server/service.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "io/experiment.hpp"
+#include "io/io.hpp"
+#include "io/trajectory.hpp"
+
+namespace usv::server {
+namespace {
+
+Error session_not_found(const std::string& id) { return Error::of(ErrorKind::kNotFound, "No session with id '" + id + "'."); }
+
+// A time scale of an experiment outside what a live session accepts.
+std::optional<std::string> time_scale_problem(const Experiment& x) {
+  bool any = !time_scale_ok(x.time_scale);
+  for (const ExperimentEvent& e : x.events) any = any || (e.kind == EventKind::kTimeScale && !time_scale_ok(e.time_scale));
+  if (!any) return std::nullopt;
+  return "An experiment's time scales must be from " + format_number(kMinTimeScale) + " to " +
+         format_number(kMaxTimeScale) + ".";
+}
+
+}  // namespace
+
+std::string server_id_prefix(int server_id) {
+  if (server_id < 0) return "";
+  char hex[3];
+  std::snprintf(hex, sizeof hex, "%02x", server_id & 0xff);
+  return hex;
+}
+
+Service::Service(ServiceOptions options)
+    : options_([&] {
+        options.batch.id_prefix = server_id_prefix(options.server_id);
+        return std::move(options);
+      }()),
+      manager_(ManagerOptions{.max_sessions = options_.max_sessions,
+                              .idle_timeout = options_.idle_timeout,
+                              .id_prefix = options_.batch.id_prefix}),
+      batch_(options_.batch) {
+  if (options_.pace) pacer_.emplace(manager_);
+}
+
+Service::~Service() { stop(); }
+
+void Service::stop() {
+  if (pacer_) pacer_->stop();
+  batch_.stop();
+}
+
+Health Service::health(Clock::time_point now) const {
+  return {.sessions = manager_.size(),
+          .streams = streams_.load(),
+          .uptime_s = std::chrono::duration<double>(now - started_).count(),
+          .server_id = options_.server_id};
+}
+
+Outcome<std::shared_ptr<Session>> Service::create_session(NewSession r, Clock::time_point now) {
+  std::shared_ptr<Session> s;
+  if (r.experiment) {
+    if (auto e = time_scale_problem(*r.experiment)) return Error::invalid(*e, "time_scale");
+    s = manager_.create(*r.experiment, r.label, now);
+  } else {
+    s = manager_.create(r.params, r.label, now, r.compare);
+  }
+  if (!s) {
+    return Error::of(ErrorKind::kBusy, "The server already runs its maximum of " + std::to_string(options_.max_sessions) +
+                                           " sessions; delete one or try again later.");
+  }
+  return s;
+}
+
+std::vector<std::shared_ptr<Session>> Service::sessions() const { return manager_.list(); }
+
+Outcome<std::shared_ptr<Session>> Service::session(const std::string& id) const {
+  auto s = manager_.find(id);
+  if (!s) return session_not_found(id);
+  return s;
+}
+
+Outcome<std::shared_ptr<Session>> Service::session_to_change(const std::string& id, const std::string& token,
+                                                             Clock::time_point now) {
+  auto s = session(id);
+  if (!s) return s;
+  if (token.empty()) {
+    return Error::of(ErrorKind::kUnauthorized,
+                     "This request changes the session: send 'Authorization: Bearer <token>' with the token that POST "
+                     "/api/sessions returned.");
+  }
+  if (!(*s)->token_matches(token)) return Error::of(ErrorKind::kForbidden, "The token does not belong to this session.");
+  (*s)->touch(now);
+  return s;
+}
+
+Outcome<Done> Service::delete_session(const std::string& id, const std::string& token, Clock::time_point now) {
+  auto s = session_to_change(id, token, now);
+  if (!s) return s.error();
+  manager_.remove(id);
+  return Done{};
+}
+
+// A change of the session `id` that `token` allows: `change` makes it and
+// gives its error, if any; the answer is the session's view after it.
+template <class Change>
+Outcome<SessionView> change_session(Service& service, const std::string& id, const std::string& token,
+                                    Clock::time_point now, Change change) {
+  auto s = service.session_to_change(id, token, now);
+  if (!s) return s.error();
+  if (std::optional<Error> e = change(**s)) return *e;
+  return (*s)->view();
+}
+
+Outcome<SessionView> Service::patch_params(const std::string& id, const std::string& token, const ParamsEdit& edit,
+                                           Clock::time_point now) {
+  return change_session(*this, id, token, now, [&](Session& s) { return parameter_error(s.patch_params(edit)); });
+}
+
+Outcome<SessionView> Service::control(const std::string& id, const std::string& token, const ControlRequest& r,
+                                      Clock::time_point now) {
+  return change_session(*this, id, token, now, [&](Session& s) { return s.control(r.action, r.time_scale, now); });
+}
+
+Outcome<SessionView> Service::set_comparison(const std::string& id, const std::string& token, const Overrides& o,
+                                             Clock::time_point now) {
+  return change_session(*this, id, token, now, [&](Session& s) { return parameter_error(s.set_comparison(o)); });
+}
+
+Outcome<SessionView> Service::edit_comparison(const std::string& id, const std::string& token,
+                                              const OverridesEdit& edit, Clock::time_point now) {
+  return change_session(*this, id, token, now, [&](Session& s) -> std::optional<Error> {
+    auto errors = s.edit_comparison(edit);
+    if (!errors) return Error::of(ErrorKind::kConflict, "This session has no comparison: PUT one first.");
+    return parameter_error(std::move(*errors));
+  });
+}
+
+Outcome<Done> Service::clear_comparison(const std::string& id, const std::string& token, Clock::time_point now) {
+  auto s = session_to_change(id, token, now);
+  if (!s) return s.error();
+  if (!(*s)->clear_comparison()) return Error::of(ErrorKind::kNotFound, "This session has no comparison.");
+  return Done{};
+}
+
+Outcome<SessionView> Service::swap_comparison(const std::string& id, const std::string& token, Clock::time_point now) {
+  return change_session(*this, id, token, now, [](Session& s) { return s.swap_comparison(); });
+}
+
+Outcome<Experiment> Service::experiment(const std::string& id) const {
+  auto s = session(id);
+  if (!s) return s.error();
+  auto x = (*s)->experiment();
+  if (!x) {
+    return Error::of(ErrorKind::kConflict, "This session's timeline grew beyond " +
+                                               std::to_string(Session::kMaxTimelineEvents) + " events and was not kept.");
+  }
+  return std::move(*x);
+}
+
+Outcome<std::vector<std::uint8_t>> Service::frame(const std::string& id, int width_px, int height_px,
+                                                  Clock::time_point now) {
+  auto s = session(id);
+  if (!s) return s.error();
+  if (!options_.frame) return Error::of(ErrorKind::kBusy, "This server was started without a renderer.");
+  (*s)->touch(now);
+  std::string error;
+  std::vector<std::uint8_t> png = options_.frame(FrameRequest{(*s)->frame_state(), width_px, height_px}, error);
+  if (png.empty()) return Error::of(ErrorKind::kBusy, "No frame: " + error);
+  return png;
+}
+
+std::vector<std::pair<std::string, Experiment>> Service::lessons() const {
+  std::vector<std::pair<std::string, Experiment>> out;
+  std::error_code ec;
+  if (options_.lessons_dir.empty() || !std::filesystem::is_directory(options_.lessons_dir, ec)) return out;
+  for (const auto& entry : std::filesystem::directory_iterator(options_.lessons_dir, ec)) {
+    if (entry.path().extension() != ".json") continue;
+    std::ifstream in(entry.path());
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    io::ParsedJson parsed = io::parse_json_object(text);
+    Experiment x;
+    if (!parsed.error.empty() || !io::experiment_from_json(parsed.value, x).empty()) continue;  // tests check every lesson loads
+    out.emplace_back(entry.path().stem().string(), std::move(x));
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return out;
+}
+
+Outcome<Experiment> Service::lesson(const std::string& id) const {
+  for (auto& [name, x] : lessons()) {
+    if (name == id) return std::move(x);
+  }
+  return Error::of(ErrorKind::kNotFound, "No lesson '" + id + "'.");
+}
+
+Outcome<nlohmann::json> Service::run(const RunRequest& r) {
+  if (batch_runs_.fetch_add(1) >= options_.max_batch_runs) {
+    batch_runs_.fetch_sub(1);
+    return Error::of(ErrorKind::kBusy, "The server is already answering " + std::to_string(options_.max_batch_runs) +
+                                           " batch runs; try again in a moment.");
+  }
+  const Params& p = r.params;
+  const long long samples = std::llround(p.duration / p.dt) + 1;
+  io::Trajectory main_t(samples, r.points, r.columns), cmp_t(samples, r.points, r.columns);
+  nlohmann::json answer;
+  if (r.compare) {
+    const Params cp = r.compare->apply(p);
+    const ComparedResult result = usv::run(p, *r.compare, [&](const Sample& s, const Sample* c) {
+      main_t.add(s, p);
+      if (c != nullptr) cmp_t.add(*c, cp);
+    });
+    answer["summary"] = io::summary_to_json(p, result.main);
+    answer["summary"]["compare"] = io::comparison_summary_to_json(p, *r.compare, result.comparison);
+    answer["trajectory"] = main_t.to_json();
+    answer["trajectory"].update(cmp_t.to_json(kComparisonPrefix));
+  } else {
+    const RunResult result = usv::run(p, [&](const Sample& s) { main_t.add(s, p); });
+    answer["summary"] = io::summary_to_json(p, result);
+    answer["trajectory"] = main_t.to_json();
+  }
+  batch_runs_.fetch_sub(1);
+  answer["points"] = r.points;
+  answer["samples"] = samples;
+  return answer;
+}
+
+Outcome<SubmittedJob> Service::submit_sweep(const SweepRequest& r, const std::string& client) {
+  std::vector<std::vector<double>> values;
+  std::vector<std::string_view> keys;
+  for (const SweepAxis& a : r.axes) keys.push_back(a.spec->key);
+  for (const Params& p : r.runs) {
+    std::vector<double> v;
+    for (const SweepAxis& a : r.axes) v.push_back(a.spec->get(p));
+    values.push_back(std::move(v));
+  }
+  return batch_.submit(r.runs, std::move(values), r.compare, io::sweep_columns(keys, r.compare.has_value()), r.axes_json,
+                       client);
+}
+
+Outcome<SweepJobView> Service::sweep(const std::string& id, long long rows_from) const {
+  auto v = batch_.view(id, rows_from);
+  if (!v) {
+    return Error::of(ErrorKind::kNotFound, "No sweep with id '" + id + "' (finished sweeps are kept for a while).");
+  }
+  return std::move(*v);
+}
+
+Outcome<SweepJobView> Service::cancel_sweep(const std::string& id, const std::string& token) {
+  if (auto e = batch_.cancel(id, token)) return *e;
+  return sweep(id);
+}
+
+std::optional<Error> Service::take_stream_place(std::shared_ptr<void>& place, const char* advice) {
+  if (streams_.fetch_add(1) >= options_.max_streams) {
+    streams_.fetch_sub(1);
+    return Error::of(ErrorKind::kBusy,
+                     "The server already serves its maximum of " + std::to_string(options_.max_streams) + " streams" + advice);
+  }
+  place = std::shared_ptr<void>(nullptr, [this](void*) { streams_.fetch_sub(1); });
+  return std::nullopt;
+}
+
+Outcome<StreamPlace> Service::open_session_stream(const std::string& id) {
+  auto s = session(id);
+  if (!s) return s.error();
+  std::shared_ptr<void> stream_place;
+  if (auto e = take_stream_place(stream_place, "; close one or try again later.")) return *e;
+  manager_.stream_opened(**s);
+  // When the stream ends: the session's accounting, then the server's place.
+  std::shared_ptr<void> place(nullptr, [this, session = *s, stream_place](void*) mutable {
+    manager_.stream_closed(*session, Clock::now());
+    stream_place.reset();
+  });
+  return StreamPlace{*s, std::move(place)};
+}
+
+Outcome<StreamPlace> Service::open_sweep_stream(const std::string& id) {
+  if (!batch_.view(id)) return Error::of(ErrorKind::kNotFound, "No sweep with id '" + id + "'.");
+  std::shared_ptr<void> place;
+  if (auto e = take_stream_place(place, ".")) return *e;
+  return StreamPlace{nullptr, std::move(place)};
+}
+
+}  // namespace usv::server

@@ -1,0 +1,176 @@
+// The service: every operation the API offers on sessions, comparisons,
+// experiments, lessons, batch runs and sweeps, typed, each giving back its
+// result or an Error (server/outcome.hpp). It knows nothing of HTTP: the
+// routes (server/routes.cpp) parse a request into the types here, call one
+// operation and render what it gives. It owns the sessions, their pacer and
+// the batch workers; the streams' sockets belong to the transport's hub.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "server/batch.hpp"
+#include "server/outcome.hpp"
+#include "server/pacer.hpp"
+#include "server/session_manager.hpp"
+#include "sim/sweep.hpp"
+
+namespace usv::server {
+
+// What a frame shows of a session (its sample, parameters and trail), and
+// at what size.
+struct FrameRequest : Session::FrameState {
+  int width_px;
+  int height_px;
+};
+// Renders a frame as PNG bytes; empty on failure with the reason in `error`.
+// Supplied by main() (the render thread), so this library needs no GL.
+using FrameFunction = std::function<std::vector<std::uint8_t>(const FrameRequest&, std::string& error)>;
+
+struct ServiceOptions {
+  std::string lessons_dir;  // experiment files listed by GET /api/lessons; empty: none
+  std::size_t max_sessions = 256;
+  std::size_t max_streams = 256;
+  std::chrono::seconds idle_timeout{300};
+  Params defaults;      // what a new session starts from before its own keys
+  FrameFunction frame;  // optional
+  BatchOptions batch;   // sweeps
+  std::size_t max_batch_runs = 2;  // complete runs answered at once; beyond: busy
+  // Behind a reverse proxy (deploy/): this server's id, 0..255, the first two
+  // hex digits of every session and sweep id it makes (-1: none).
+  int server_id = -1;
+  long long max_batch_samples = 2000000;  // samples of one complete run or of one run of a sweep
+  // false: no pacer thread; the caller advances the sessions with
+  // manager().tick(now) on a clock of its own (the service's tests).
+  bool pace = true;
+};
+
+// A new session: from parameters (and a comparison), or replaying an experiment.
+struct NewSession {
+  std::string label;
+  Params params;
+  std::optional<Overrides> compare;
+  std::optional<Experiment> experiment;
+};
+
+struct ControlRequest {
+  Action action = Action::kNone;
+  std::optional<double> time_scale;
+};
+
+// One complete run, answered at once: its summary and its trajectory at
+// `points` points of `columns` (indices into kSampleColumns). The requests
+// come checked (server/requests.hpp).
+struct RunRequest {
+  Params params;
+  std::optional<Overrides> compare;
+  long long points = 0;
+  std::vector<std::size_t> columns;
+};
+
+struct SweepRequest {
+  std::optional<Overrides> compare;
+  std::vector<SweepAxis> axes;
+  nlohmann::json axes_json;  // as requested, for the job's answers
+  std::vector<Params> runs;  // every run's parameters (sweep_params)
+};
+
+// A stream's place among the server's max_streams: held while the stream
+// is open, released when the last copy goes.
+struct StreamPlace {
+  std::shared_ptr<Session> session;  // null for a sweep's stream
+  std::shared_ptr<void> place;
+};
+
+struct Health {
+  std::size_t sessions = 0, streams = 0;
+  double uptime_s = 0;
+  int server_id = -1;
+};
+
+// An edit of a copy of a session's requested parameters or a comparison's
+// overrides; its problems refuse it.
+using ParamsEdit = std::function<std::vector<ParamError>(Params&)>;
+using OverridesEdit = std::function<std::vector<ParamError>(Overrides&)>;
+
+class Service {
+ public:
+  explicit Service(ServiceOptions options);
+  ~Service();
+  Service(const Service&) = delete;
+  Service& operator=(const Service&) = delete;
+  // Ends the pacer and the batch workers; safe to call twice.
+  void stop();
+
+  const ServiceOptions& options() const { return options_; }
+  Health health(Clock::time_point now) const;
+
+  // Sessions. `token` is the one the creator got (empty: none was sent).
+  Outcome<std::shared_ptr<Session>> create_session(NewSession request, Clock::time_point now);
+  std::vector<std::shared_ptr<Session>> sessions() const;
+  Outcome<std::shared_ptr<Session>> session(const std::string& id) const;
+  // The session, touched, if `token` is its own.
+  Outcome<std::shared_ptr<Session>> session_to_change(const std::string& id, const std::string& token,
+                                                      Clock::time_point now);
+  Outcome<Done> delete_session(const std::string& id, const std::string& token, Clock::time_point now);
+  Outcome<SessionView> patch_params(const std::string& id, const std::string& token, const ParamsEdit& edit,
+                                    Clock::time_point now);
+  Outcome<SessionView> control(const std::string& id, const std::string& token, const ControlRequest& request,
+                               Clock::time_point now);
+  Outcome<SessionView> set_comparison(const std::string& id, const std::string& token, const Overrides& o,
+                                      Clock::time_point now);
+  Outcome<SessionView> edit_comparison(const std::string& id, const std::string& token, const OverridesEdit& edit,
+                                       Clock::time_point now);
+  Outcome<Done> clear_comparison(const std::string& id, const std::string& token, Clock::time_point now);
+  Outcome<SessionView> swap_comparison(const std::string& id, const std::string& token, Clock::time_point now);
+  // The session as an experiment file's content.
+  Outcome<Experiment> experiment(const std::string& id) const;
+  // A frame of the session at width x height (checked by the caller's parse).
+  Outcome<std::vector<std::uint8_t>> frame(const std::string& id, int width_px, int height_px, Clock::time_point now);
+
+  // The lessons folder's experiments, by file name without .json, in name
+  // order (read at each call: a teacher may add one while it runs).
+  std::vector<std::pair<std::string, Experiment>> lessons() const;
+  Outcome<Experiment> lesson(const std::string& id) const;
+
+  // One complete run: the answer of POST /api/runs (summary, trajectory,
+  // points, samples).
+  Outcome<nlohmann::json> run(const RunRequest& request);
+  // A sweep job for the batch workers, on behalf of `client`.
+  Outcome<SubmittedJob> submit_sweep(const SweepRequest& request, const std::string& client);
+  Outcome<SweepJobView> sweep(const std::string& id, long long rows_from = 0) const;
+  Outcome<SweepJobView> cancel_sweep(const std::string& id, const std::string& token);
+
+  // A place for a session's stream (or a sweep's), busy beyond max_streams.
+  Outcome<StreamPlace> open_session_stream(const std::string& id);
+  Outcome<StreamPlace> open_sweep_stream(const std::string& id);
+
+  SessionManager& manager() { return manager_; }
+  BatchRunner& batch() { return batch_; }
+
+ private:
+  std::optional<Error> take_stream_place(std::shared_ptr<void>& place, const char* advice);
+
+  const ServiceOptions options_;
+  SessionManager manager_;
+  std::optional<Pacer> pacer_;
+  BatchRunner batch_;
+  std::atomic<std::size_t> batch_runs_{0};  // complete runs in progress
+  std::atomic<std::size_t> streams_{0};
+  const Clock::time_point started_ = Clock::now();
+};
+
+// The id prefix of a server's sessions and sweeps: its server id as two hex
+// digits, or none.
+std::string server_id_prefix(int server_id);
+
+}  // namespace usv::server
