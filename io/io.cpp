@@ -3,9 +3,11 @@
 #include <array>
 
 #include "render/picture.hpp"
+#include "sim/metric_table.hpp"
 #include "sim/sensitivity.hpp"
 
 #include <cmath>
+#include <functional>
 #include <set>
 
 namespace usv::io {
@@ -176,50 +178,58 @@ json metrics_to_json(const Metrics& m) {
   return j;
 }
 
-void metrics_into(json::object_t& o, const Metrics& m) {
-  slot(o, "samples") = m.samples;
-  slot(o, "executions_tau") = m.executions_tau;
-  slot(o, "executions_q_tau") = m.executions_q_tau;
-  slot(o, "messages_q_psi") = m.q_psi.messages;
-  slot(o, "messages_q_r") = m.q_r.messages;
-  slot(o, "messages_q_tau") = m.q_tau.messages;
-  slot(o, "max_quant_error_q_psi") = m.q_psi.max_abs_error;
-  slot(o, "max_quant_error_q_r") = m.q_r.max_abs_error;
-  slot(o, "max_quant_error_q_tau") = m.q_tau.max_abs_error;
-  slot(o, "error_samples") = m.error_samples;
-  slot(o, "rms_heading_error") = m.rms_heading_error;
-  slot(o, "max_abs_heading_error") = m.max_abs_heading_error;
-  slot(o, "max_abs_tau") = m.max_abs_tau;
-  slot(o, "max_abs_tau_gap") = m.max_abs_tau_gap;
-  slot(o, "lemma3_ratio_max") = m.lemma3_ratio_max;
-  slot(o, "f_star") = m.f_star;
-  slot(o, "eso_error_max") = m.eso_error_max;
-  slot(o, "lemma2_bound") = m.lemma2_bound;
-  slot(o, "duration_s") = m.duration_s;
-  // What each channel costs in bits (docs/MODEL.md, section 9): totals, per
-  // second over the run, and over its last second. The keys are made once:
-  // a stream event carries this object 30 times a second per client.
-  static constexpr const char* kChannels[] = {"q_psi", "q_r", "q_tau"};
-  static constexpr const char* kKinds[] = {"bits_fixed_",        "bits_delta_",       "bits_per_s_fixed_",
-                                           "bits_per_s_delta_",  "bits_last_s_fixed_", "bits_last_s_delta_"};
-  static const auto keys = [] {
-    std::array<std::array<std::string, 6>, 3> k;
-    for (std::size_t c = 0; c < 3; ++c) {
-      for (std::size_t i = 0; i < 6; ++i) k[c][i] = std::string(kKinds[i]) + kChannels[c];
+namespace {
+
+// A metric's name, or per channel one name for each channel.
+void expand_names(const MetricColumn& c, const std::function<void(std::string, std::size_t)>& each) {
+  if (!c.per_channel) return each(std::string(c.name), 0);
+  for (std::size_t ch = 0; ch < kMetricChannels.size(); ++ch) each(std::string(c.name) + "_" + std::string(kMetricChannels[ch].suffix), ch);
+}
+
+// The value of `c` at `channel` as JSON: a count as a whole number.
+json metric_value(const MetricColumn& c, const Metrics& m, std::size_t channel) {
+  const double v = c.value(m, channel);
+  return c.whole ? json(static_cast<long long>(v)) : json(v);
+}
+
+// The summary's metric keys, made once: a stream event carries this object
+// 30 times a second per client.
+struct SummaryKey {
+  const MetricColumn* column;
+  std::size_t channel;
+  std::string key;
+};
+const std::vector<SummaryKey>& summary_keys() {
+  static const std::vector<SummaryKey> keys = [] {
+    std::vector<SummaryKey> k;
+    for (const MetricColumn& c : kMetricColumns) {
+      if (c.in_summary) expand_names(c, [&](std::string name, std::size_t ch) { k.push_back({&c, ch, std::move(name)}); });
     }
     return k;
   }();
-  const ChannelStats* stats[] = {&m.q_psi, &m.q_r, &m.q_tau};
-  auto per_s = [&](long long bits) { return m.duration_s > 0 ? static_cast<double>(bits) / m.duration_s : 0.0; };
-  for (std::size_t c = 0; c < 3; ++c) {
-    const ChannelStats& ch = *stats[c];
-    slot(o, keys[c][0]) = ch.bits_fixed;
-    slot(o, keys[c][1]) = ch.bits_delta;
-    slot(o, keys[c][2]) = per_s(ch.bits_fixed);
-    slot(o, keys[c][3]) = per_s(ch.bits_delta);
-    slot(o, keys[c][4]) = ch.bits_fixed_last_s;
-    slot(o, keys[c][5]) = ch.bits_delta_last_s;
+  return keys;
+}
+
+}  // namespace
+
+// What each channel costs in bits (docs/MODEL.md, section 9) is among them:
+// totals, per second over the run, and over its last second.
+void metrics_into(json::object_t& o, const Metrics& m) {
+  for (const SummaryKey& k : summary_keys()) slot(o, k.key) = metric_value(*k.column, m, k.channel);
+}
+
+json metrics_table_to_json() {
+  json rows = json::array();
+  for (const MetricColumn& c : kMetricColumns) {
+    json names = json::array();
+    expand_names(c, [&](std::string name, std::size_t) { names.push_back(std::move(name)); });
+    rows.push_back({{"name", c.name}, {"names", names}, {"unit", c.unit}, {"label", c.label}, {"whole", c.whole},
+                    {"per_channel", c.per_channel}, {"summary", c.in_summary}, {"sweep", c.in_sweep},
+                    {"comparison", c.in_comparison}, {"settled", c.settled}});
   }
+  json channels = json::array();
+  for (const MetricChannel& c : kMetricChannels) channels.push_back({{"suffix", c.suffix}, {"label", c.label}});
+  return {{"columns", rows}, {"channels", channels}};
 }
 
 json sensitivity_to_json(const Params& p) {
@@ -321,13 +331,6 @@ std::string csv_header(bool with_comparison) {
   return h + '\n';
 }
 
-// The metric columns of a sweep row, after the swept keys.
-constexpr std::string_view kSweepMetricNames[] = {
-    "steps", "executions_tau", "executions_q_tau", "messages_q_psi", "messages_q_r", "messages_q_tau",
-    "rms_heading_error", "max_abs_heading_error", "diverged", "reason", "bits_fixed_q_psi", "bits_fixed_q_r",
-    "bits_fixed_q_tau", "bits_delta_q_psi", "bits_delta_q_r", "bits_delta_q_tau", "bits_per_s_fixed",
-    "bits_per_s_delta"};
-
 std::optional<ParamError> axis_from_json(const json& obj, SweepAxis& out) {
   const ParamError shape{"axes", "each axis is {\"key\": a parameter, \"start\": a number, \"stop\": a number, "
                                  "\"count\": a whole number, \"spacing\": \"linear\" or \"log\" (optional)}."};
@@ -355,34 +358,30 @@ std::optional<ParamError> axis_from_json(const json& obj, SweepAxis& out) {
 
 std::vector<std::string> sweep_columns(std::span<const std::string_view> keys, bool with_comparison) {
   std::vector<std::string> cols(keys.begin(), keys.end());
-  for (std::string_view name : kSweepMetricNames) cols.emplace_back(name);
-  if (with_comparison) {
-    for (std::string_view name : kSweepMetricNames) cols.push_back(std::string(kComparisonPrefix).append(name));
+  for (const std::string_view prefix : {std::string_view(), kComparisonPrefix}) {
+    if (!prefix.empty() && !with_comparison) break;
+    for (const MetricColumn& c : kMetricColumns) {
+      if (c.in_sweep) expand_names(c, [&](std::string name, std::size_t) { cols.push_back(std::string(prefix) + name); });
+    }
   }
   return cols;
 }
 
 namespace {
 
-// The cells of kSweepMetricNames for one run, in that order.
+// The sweep cells of one run, in the table's order.
 void add_sweep_cells(json& row, const RunResult& r) {
-  const Metrics& m = r.metrics;
-  const long long fixed = m.q_psi.bits_fixed + m.q_r.bits_fixed + m.q_tau.bits_fixed;
-  const long long delta = m.q_psi.bits_delta + m.q_r.bits_delta + m.q_tau.bits_delta;
-  const double seconds = m.duration_s > 0 ? m.duration_s : 1.0;
-  for (long long v : {r.steps, m.executions_tau, m.executions_q_tau, m.q_psi.messages, m.q_r.messages, m.q_tau.messages}) {
-    row.push_back(v);
+  for (const MetricColumn& c : kMetricColumns) {
+    if (!c.in_sweep) continue;
+    switch (c.source) {
+      case MetricSource::kSteps: row.push_back(r.steps); break;
+      case MetricSource::kDiverged: row.push_back(r.status == RunStatus::kDiverged); break;
+      case MetricSource::kReason: row.push_back(r.divergence_reason); break;
+      case MetricSource::kMetrics:
+        expand_names(c, [&](const std::string&, std::size_t ch) { row.push_back(metric_value(c, r.metrics, ch)); });
+        break;
+    }
   }
-  row.push_back(m.rms_heading_error);
-  row.push_back(m.max_abs_heading_error);
-  row.push_back(r.status == RunStatus::kDiverged);
-  row.push_back(r.divergence_reason);
-  for (long long v : {m.q_psi.bits_fixed, m.q_r.bits_fixed, m.q_tau.bits_fixed, m.q_psi.bits_delta, m.q_r.bits_delta,
-                      m.q_tau.bits_delta}) {
-    row.push_back(v);
-  }
-  row.push_back(static_cast<double>(fixed) / seconds);
-  row.push_back(static_cast<double>(delta) / seconds);
 }
 
 }  // namespace

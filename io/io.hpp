@@ -65,6 +65,10 @@ json metrics_to_json(const Metrics& m);
 // The same object written into `o`, reusing the keys already there: what a
 // stream writer that keeps its document between events calls.
 void metrics_into(json::object_t& o, const Metrics& m);
+// The metric table (sim/metric_table.hpp): every column with its names (one
+// per channel for a per-channel one), unit, label and where it appears, and
+// the channels.
+json metrics_table_to_json();
 
 // o[key], made (null) when absent, found without building a key string.
 inline json& slot(json::object_t& o, std::string_view key) {

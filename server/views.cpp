@@ -186,6 +186,7 @@ json schema_json(const Params& defaults, const BatchOptions& batch_limits) {
   for (json& c : schema["columns"]) {  // the comparison's name of each streamed column
     if (c["streamed"]) c["comparison"] = std::string(kComparisonPrefix).append(c["name"].get<std::string>());
   }
+  schema["metrics"] = io::metrics_table_to_json();
   schema["time_scale"] = {{"min", kMinTimeScale}, {"max", kMaxTimeScale}, {"default", kDefaultTimeScale}};
   json streamed = json::array();
   for (const SampleColumn& c : kStreamColumns) streamed.push_back(c.name);

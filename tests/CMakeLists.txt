@@ -6,7 +6,7 @@ add_executable(sim_tests sim/blocks_test.cpp sim/simulation_test.cpp sim/params_
 target_link_libraries(sim_tests PRIVATE usv_sim Eigen3::Eigen GTest::gtest_main usv_options)
 gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
-add_executable(io_tests io/io_test.cpp io/lessons_test.cpp)
+add_executable(io_tests io/io_test.cpp io/lessons_test.cpp io/metric_table_test.cpp)
 target_link_libraries(io_tests PRIVATE usv_io GTest::gtest_main usv_options)
 target_compile_definitions(io_tests PRIVATE USV_LESSONS_DIR="${PROJECT_SOURCE_DIR}/lessons")
 gtest_discover_tests(io_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

@@ -36,6 +36,7 @@ const state = {
   latest: null,      // newest sample (columns of one row)
   comparison: null,  // the comparison lane's state from the stream, or null
   cmpMetrics: null,
+  cmpRows: [],       // the comparison table's rows, from the schema's metric table
   buffer: null,      // made from the schema's streamed columns
   ship: null,        // the picture and its settings, from the schema
   fixedScene: null,  // a scene shown instead of the live one (test hook)
@@ -358,19 +359,14 @@ async function wireExperiments() {
 
 // ---- the comparison lane ----
 // The rows of the main | comparison | difference table: [label, metric, whole number?].
-const CMP_ROWS = [
-  ['executions of τ', 'executions_tau', true],
-  ['executions of Q(τ)', 'executions_q_tau', true],
-  ...['q_psi', 'q_r', 'q_tau'].flatMap((c) => {
-    const name = { q_psi: 'Q(ψ)', q_r: 'Q(r)', q_tau: 'Q(τ)' }[c];
-    return [[`messages of ${name}`, `messages_${c}`, true],
-      [`bit/s of ${name}, fixed`, `bits_per_s_fixed_${c}`, false],
-      [`bit/s of ${name}, Δ-code`, `bits_per_s_delta_${c}`, false]];
-  }),
-  ['RMS heading error [°]', 'rms_heading_error', false, true],
-  ['max |heading error| [°]', 'max_abs_heading_error', false, true],
-  ['largest |τ| [°]', 'max_abs_tau', false, true],
-];  // the last three (settled) count from the settling time on: '–' before it
+// The comparison table's rows from the schema's metric table (one per
+// channel for a per-channel metric): [label, key, whole, settled]. The
+// settled ones count from the settling time on: '–' before it.
+function comparisonRows(metrics) {
+  const unit = (u) => (u ? ` [${u === 'deg' ? '°' : u}]` : '');
+  return metrics.columns.filter((c) => c.comparison).flatMap((c) => c.names.map((key, i) => [
+    c.label.replace('#', c.per_channel ? metrics.channels[i].label : '') + unit(c.unit), key, c.whole, c.settled]));
+}
 // How the table writes a number (the browser test reads it back the same way).
 const formatMetric = (v, whole) => (whole ? String(v) : Number(v.toPrecision(4)).toString());
 const formatDiff = (v, whole) => (v > 0 ? '+' : '') + formatMetric(v, whole);
@@ -399,10 +395,10 @@ function showComparison(cmp) {
   const m = state.metrics, c = cmp.metrics;
   if (!m || !c) return;
   const rows = $('cmp-rows');
-  if (rows.children.length !== CMP_ROWS.length) {
-    rows.innerHTML = CMP_ROWS.map(([label, key]) => `<tr data-metric="${key}"><th scope="row">${label}</th><td></td><td></td><td></td></tr>`).join('');
+  if (rows.children.length !== state.cmpRows.length) {
+    rows.innerHTML = state.cmpRows.map(([label, key]) => `<tr data-metric="${key}"><th scope="row">${label}</th><td></td><td></td><td></td></tr>`).join('');
   }
-  CMP_ROWS.forEach(([, key, whole, settled], i) => {
+  state.cmpRows.forEach(([, key, whole, settled], i) => {
     const cells = rows.children[i].children;
     const none = settled && (!m.error_samples || !c.error_samples);
     cells[1].textContent = none && !m.error_samples ? '–' : formatMetric(m[key], whole);
@@ -737,6 +733,7 @@ async function main() {
   state.plots = new Plots(window.uPlot, schema.columns);
   state.plots.onShown = () => { state.dirty = true; };
   state.paperParams = schema.paper;
+  state.cmpRows = comparisonRows(schema.metrics);
   initBatchViews({ api, state, uPlot: window.uPlot, patch, setComparison });
   $('lemmas-box').addEventListener('toggle', () => { state.plots.resize(); state.dirty = true; });
   const follow = new URLSearchParams(location.search).get('session');
