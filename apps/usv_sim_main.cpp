@@ -105,11 +105,7 @@ int run_sweep(const Params& base, const std::vector<usv::SweepAxis>& axes, const
   std::mutex progress_mutex;
   auto worker = [&] {
     for (long long i; (i = next.fetch_add(1)) < count;) {
-      if (compare) {
-        results[i] = usv::run(runs[i], *compare, [](const usv::Sample&, const usv::Sample*) {});
-      } else {
-        results[i].main = usv::run(runs[i]);
-      }
+      results[i] = *usv::run_sweep_point(runs[i], compare, [] { return true; });
       const long long d = ++done;
       if (progress) {
         std::lock_guard lock(progress_mutex);
@@ -129,9 +125,8 @@ int run_sweep(const Params& base, const std::vector<usv::SweepAxis>& axes, const
   for (const auto& a : axes) keys.push_back(a.spec->key);
   std::string out = shard == 0 ? io::sweep_header(keys, compare.has_value()) : std::string();
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    std::vector<double> values;
-    for (const auto& a : axes) values.push_back(a.spec->get(runs[i]));
-    io::append_sweep_csv_row(out, io::sweep_row(values, results[i].main, compare ? &results[i].comparison : nullptr));
+    io::append_sweep_csv_row(out, io::sweep_row(usv::axis_values(axes, runs[i]), results[i].main,
+                                                compare ? &results[i].comparison : nullptr));
   }
   std::fwrite(out.data(), 1, out.size(), stdout);
   return 0;
@@ -198,12 +193,14 @@ int main(int argc, char** argv) {
   }
   if (shards > 1 && sweep_texts.empty()) args.errors.push_back({"shard", "--shard slices a --sweep"});
   if (!sweep_texts.empty()) {
-    if (sweep_texts.size() > 2) args.errors.push_back({"sweep", "--sweep is given once (one key) or twice (a grid)"});
-    if (axes.size() == 2 && args.errors.empty() && axes[0].spec == axes[1].spec) {
-      args.errors.push_back({"sweep", "a grid needs two different keys"});
-    }
-    if (args.errors.empty() && usv::sweep_runs(axes) > usv::kMaxSweepRuns) {
-      args.errors.push_back({"sweep", "the grid has more than " + std::to_string(usv::kMaxSweepRuns) + " runs"});
+    // The axes' count is known before they parse; the rest needs them parsed.
+    const auto problem = usv::check_sweep(axes, usv::kMaxSweepRuns);
+    if (problem == usv::SweepProblem::kAxisCount) {
+      args.errors.push_back({"sweep", "--sweep is given once (one key) or twice (a grid)"});
+    } else if (problem && args.errors.empty()) {
+      args.errors.push_back({"sweep", problem == usv::SweepProblem::kSameKey
+                                          ? std::string("a grid needs two different keys")
+                                          : "the grid has more than " + std::to_string(usv::kMaxSweepRuns) + " runs"});
     }
     if (!csv_path.empty() || !summary_path.empty()) {
       args.errors.push_back({"sweep", "--sweep writes its own CSV to stdout; drop --csv/--summary"});

@@ -197,13 +197,11 @@ void BatchRunner::work() {
     const Params params = job->runs[static_cast<std::size_t>(i)];
     const std::optional<Overrides> comparison = job->comparison;
     lock.unlock();
-    Lockstep run(params, comparison);
-    const bool finished = run_to_end(run, [&] { return !stop_flag_.load() && !job->cancelled.load(); });
+    const auto r = run_sweep_point(params, comparison, [&] { return !stop_flag_.load() && !job->cancelled.load(); });
     lock.lock();
-    if (!finished || job->status != JobStatus::kRunning) continue;  // cancelled or stopping meanwhile
-    ComparedResult r{run_result(run.main()), comparison ? run_result(*run.comparison()) : RunResult{}};
+    if (!r || job->status != JobStatus::kRunning) continue;  // cancelled or stopping meanwhile
     job->rows[static_cast<std::size_t>(i)] =
-        io::sweep_row(job->values[static_cast<std::size_t>(i)], r.main, comparison ? &r.comparison : nullptr);
+        io::sweep_row(job->values[static_cast<std::size_t>(i)], r->main, comparison ? &r->comparison : nullptr);
     ++job->done;
     ++job->version;
     if (job->done == static_cast<long long>(job->runs.size())) {

@@ -143,21 +143,19 @@ Outcome<SweepRequest> parse_sweep(const json& body, const ServiceOptions& option
   Params base;
   if (auto e = request_params(body, kExtra, options.defaults, base, r.compare)) return *e;
   r.axes_json = body.contains("axes") ? body["axes"] : json();
-  if (!r.axes_json.is_array() || r.axes_json.empty() || r.axes_json.size() > 2) {
-    return Error::invalid("axes must be an array of one or two sweeps like {\"key\": \"chi\", \"start\": 0, "
-                          "\"stop\": 0.05, \"count\": 64, \"spacing\": \"linear\"}.",
-                          "axes");
+  const Error shape = Error::invalid("axes must be an array of one or two sweeps like {\"key\": \"chi\", \"start\": 0, "
+                                     "\"stop\": 0.05, \"count\": 64, \"spacing\": \"linear\"}.",
+                                     "axes");
+  if (!r.axes_json.is_array()) return shape;
+  r.axes.resize(r.axes_json.size());  // not parsed yet: the rule on their count reads only that
+  if (check_sweep(r.axes, options.batch.max_runs_per_job) == SweepProblem::kAxisCount) return shape;
+  for (std::size_t i = 0; i < r.axes.size(); ++i) {
+    if (auto e = io::axis_from_json(r.axes_json[i], r.axes[i])) return Error::invalid("axes: " + e->message, "axes");
   }
-  for (const json& a : r.axes_json) {
-    SweepAxis axis;
-    if (auto e = io::axis_from_json(a, axis)) return Error::invalid("axes: " + e->message, "axes");
-    r.axes.push_back(axis);
-  }
-  if (r.axes.size() == 2 && r.axes[0].spec == r.axes[1].spec) return Error::invalid("axes: a grid needs two different keys.", "axes");
-  const long long total = sweep_runs(r.axes);
-  if (total > options.batch.max_runs_per_job) {
+  if (const auto problem = check_sweep(r.axes, options.batch.max_runs_per_job)) {
+    if (*problem == SweepProblem::kSameKey) return Error::invalid("axes: a grid needs two different keys.", "axes");
     return Error::invalid("A sweep may hold at most " + std::to_string(options.batch.max_runs_per_job) +
-                              " runs; this one has " + std::to_string(total) + ".",
+                              " runs; this one has " + std::to_string(sweep_runs(r.axes)) + ".",
                           "axes");
   }
   if (auto e = parameter_error(sweep_params(base, r.axes, r.compare, r.runs))) return *e;

@@ -231,11 +231,7 @@ Outcome<SubmittedJob> Service::submit_sweep(const SweepRequest& r, const std::st
   std::vector<std::vector<double>> values;
   std::vector<std::string_view> keys;
   for (const SweepAxis& a : r.axes) keys.push_back(a.spec->key);
-  for (const Params& p : r.runs) {
-    std::vector<double> v;
-    for (const SweepAxis& a : r.axes) v.push_back(a.spec->get(p));
-    values.push_back(std::move(v));
-  }
+  for (const Params& p : r.runs) values.push_back(axis_values(r.axes, p));
   return batch_.submit(r.runs, std::move(values), r.compare, io::sweep_columns(keys, r.compare.has_value()), r.axes_json,
                        client);
 }

@@ -37,6 +37,26 @@ long long sweep_runs(std::span<const SweepAxis> axes) {
   return n;
 }
 
+std::optional<SweepProblem> check_sweep(std::span<const SweepAxis> axes, long long max_runs) {
+  if (axes.empty() || axes.size() > 2) return SweepProblem::kAxisCount;
+  if (axes.size() == 2 && axes[0].spec == axes[1].spec) return SweepProblem::kSameKey;
+  if (sweep_runs(axes) > max_runs) return SweepProblem::kTooManyRuns;
+  return std::nullopt;
+}
+
+std::vector<double> axis_values(std::span<const SweepAxis> axes, const Params& run) {
+  std::vector<double> v;
+  for (const SweepAxis& a : axes) v.push_back(a.spec->get(run));
+  return v;
+}
+
+std::optional<ComparedResult> run_sweep_point(const Params& run, const std::optional<Overrides>& comparison,
+                                              const std::function<bool()>& keep_going) {
+  Lockstep loops(run, comparison);
+  if (!run_to_end(loops, keep_going)) return std::nullopt;
+  return ComparedResult{run_result(loops.main()), comparison ? run_result(*loops.comparison()) : RunResult{}};
+}
+
 std::vector<ParamError> sweep_params(const Params& base, std::span<const SweepAxis> axes,
                                      const std::optional<Overrides>& comparison, std::vector<Params>& out) {
   out.clear();

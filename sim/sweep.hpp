@@ -4,6 +4,7 @@
 // CLI's threads, the server's batch workers).
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <span>
 #include <string_view>
@@ -36,6 +37,22 @@ std::optional<ParamError> check_axis(const SweepAxis& axis);
 
 // The number of runs of one or two axes (their product).
 long long sweep_runs(std::span<const SweepAxis> axes);
+
+// The rules of a sweep as a whole (each front end words them its own way):
+// one or two axes, a grid's two of different keys, at most `max_runs` runs.
+// Reads only the axes' keys and counts (a key may be null: not parsed).
+enum class SweepProblem { kAxisCount, kSameKey, kTooManyRuns };
+std::optional<SweepProblem> check_sweep(std::span<const SweepAxis> axes, long long max_runs);
+
+// The axes' values of one run, in axis order (a sweep row's first cells).
+std::vector<double> axis_values(std::span<const SweepAxis> axes, const Params& run);
+
+// One run of a sweep, the one executor of usv-sim's threads and the
+// server's batch workers: the main loop and, with `comparison`, its
+// comparison, stepped to the end (sim/comparison.hpp, run_to_end); nullopt
+// when keep_going(), asked every 1024 samples, said to stop.
+std::optional<ComparedResult> run_sweep_point(const Params& run, const std::optional<Overrides>& comparison,
+                                              const std::function<bool()>& keep_going);
 
 // Every run's parameters, the first axis outermost: `base` with each axis's
 // value set (a row that sets other keys, chi, first). Each run is validated,

@@ -1,7 +1,7 @@
 include(GoogleTest)
 
 # sim tests link only the sim library and GoogleTest: that proves sim is pure.
-add_executable(sim_tests sim/blocks_test.cpp sim/simulation_test.cpp sim/params_test.cpp sim/channels_test.cpp
+add_executable(sim_tests sim/blocks_test.cpp sim/simulation_test.cpp sim/params_test.cpp sim/channels_test.cpp sim/sweep_test.cpp
                          sim/comparison_test.cpp)
 target_link_libraries(sim_tests PRIVATE usv_sim Eigen3::Eigen GTest::gtest_main usv_options)
 gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
@@ -25,7 +25,7 @@ add_test(NAME cli.usv_server_flags COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/serv
 set_tests_properties(cli.usv_sim cli.usv_server_flags PROPERTIES LABELS unit)
 
 add_executable(server_tests server/http_server_test.cpp server/http_message_test.cpp server/static_files_test.cpp server/pacer_test.cpp server/comparison_test.cpp server/stream_writer_test.cpp server/stream_hub_test.cpp
-                            server/experiment_test.cpp server/service_test.cpp)
+                            server/experiment_test.cpp server/service_test.cpp server/units_test.cpp)
 target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB GTest::gtest_main usv_options)
 # The experiment test replays what a session recorded with usv-sim itself.
 target_compile_definitions(server_tests PRIVATE USV_SIM_BIN="$<TARGET_FILE:usv-sim>")
