@@ -45,7 +45,7 @@ struct Request {
 };
 
 // An answer. A body-less answer may instead hand its connection over once
-// the head is written (`take_over`), or stream chunks from a provider.
+// the head is written (`take_over`): the stream hub's streams.
 struct Response {
   int status = 200;
   std::vector<std::pair<std::string, std::string>> headers;
@@ -55,13 +55,11 @@ struct Response {
   bool has_header(std::string_view name) const;
   void set_content(std::string content, std::string content_type);
 
-  // A chunked answer (Transfer-Encoding: chunked). With take_over, the
-  // connection's socket goes to it after the head is written; it then owns
-  // the socket (writes the chunks, closes it). Otherwise with `provider`, a
-  // thread of the transport calls it with a chunk writer until it returns.
+  // A chunked answer (Transfer-Encoding: chunked): the connection's socket
+  // goes to take_over after the head is written; it then owns the socket
+  // (writes the chunks, closes it).
   std::function<void(int socket)> take_over;
-  std::function<void(const std::function<bool(std::string_view)>& write_chunk)> provider;
-  bool streamed() const { return take_over || provider; }
+  bool streamed() const { return static_cast<bool>(take_over); }
 };
 
 // The reason phrase of a status ("Not Found").

@@ -39,7 +39,7 @@ struct HttpServer::Impl {
                                     .keep_alive = std::chrono::seconds(5),
                                     .max_connections = o.max_streams + 4096,
                                     .default_headers = security_headers()}),
-        routes(add_routes(http, RouteContext{service, hub, stopping, o.proxy, o.web_dir})) {}
+        routes(add_routes(http, RouteContext{service, hub, o.proxy, o.web_dir})) {}
 
   const ServerOptions options;
   std::atomic<bool> stopping{false};

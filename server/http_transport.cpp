@@ -110,15 +110,6 @@ struct Transport::Impl {
   std::vector<Conn*> released;  // handed over: to free without closing
   std::vector<std::thread> workers;
 
-  // Answers with a provider (few: a sweep's progress), one a thread; a
-  // finished one is joined when the next starts, the rest at the end.
-  struct ProviderThread {
-    std::shared_ptr<std::atomic<bool>> done = std::make_shared<std::atomic<bool>>(false);
-    std::thread thread;
-  };
-  std::mutex streams_m;
-  std::vector<ProviderThread> provider_threads;
-
   // --- the loop thread ---
   void loop();
   void accept_all();
@@ -360,25 +351,6 @@ void Transport::Impl::answer(Job& job) {
       res.take_over(fd);
       return;
     }
-    if (res.provider && !head_only) {
-      std::lock_guard lock(streams_m);
-      std::erase_if(provider_threads, [](ProviderThread& t) {
-        if (!t.done->load()) return false;
-        t.thread.join();
-        return true;
-      });
-      ProviderThread& t = provider_threads.emplace_back();
-      t.thread = std::thread([this, c, done = t.done, provider = std::move(res.provider)] {
-        const auto write_chunk = [&](std::string_view data) {
-          return !stopping.load() && (data.empty() || send_all(c->fd, chunk(data), options.write_timeout));
-        };
-        provider(write_chunk);
-        send_all(c->fd, chunk(""), options.write_timeout);
-        finish(c);
-        done->store(true);
-      });
-      return;
-    }
     if (!keep) return finish(c);
     // The next request, if its bytes came with this one (pipelining).
     job.request = Request{};
@@ -478,11 +450,6 @@ void Transport::listen() {
   m.job_ready.notify_all();
   for (auto& t : m.workers) t.join();
   m.workers.clear();
-  {
-    std::lock_guard lock(m.streams_m);
-    for (auto& t : m.provider_threads) t.thread.join();
-    m.provider_threads.clear();
-  }
   m.take_finished();
   for (Conn* c : m.conns) {
     ::close(c->fd);

@@ -5,7 +5,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <thread>
 
 #include "io/experiment.hpp"
 #include "io/io.hpp"
@@ -20,7 +19,7 @@ namespace {
 using http::Request;
 using http::Response;
 
-constexpr auto kWaitSlice = std::chrono::milliseconds(50);  // a sweep's event stream notices stop() this fast
+constexpr auto kSweepEventPeriod = std::chrono::milliseconds(100);  // a sweep's progress: an event at most this often
 
 int status_of(ErrorKind kind) {
   switch (kind) {
@@ -297,23 +296,19 @@ void Routes::streams() {
     auto place = service().open_sweep_stream(id_of(req));
     if (!place) return send_error(res, place.error());
     start_event_stream(res);
-    res.provider = [this, id = id_of(req), held = place->place](const std::function<bool(std::string_view)>& write) {
-      // One event per change (at most every 100 ms): the runs done and the rows finished since the last.
-      long long sent = 0;  // rows sent so far
-      std::uint64_t seen = ~0ull;
-      while (!c_.stopping.load()) {
-        auto v = service().sweep(id, sent);
-        if (!v) return;
-        const bool finished = v->status == JobStatus::kDone || v->status == JobStatus::kCancelled;
-        if (v->version != seen) {
-          seen = v->version;
-          sent += static_cast<long long>(v->rows.size());
-          if (!write("data: " + sweep_json(*v).dump() + "\n\n") || finished) return;
-          std::this_thread::sleep_for(std::chrono::milliseconds(100));
-          continue;
-        }
-        service().batch().wait_change(id, seen, Clock::now() + kWaitSlice);
-      }
+    // One event per change, at most every 100 ms: the runs done and the
+    // rows finished since the last; the answer ends after the job's end.
+    PollFunction poll = [svc = &service(), id = id_of(req), sent = 0LL, seen = ~std::uint64_t{0}]() mutable -> Poll {
+      const auto v = svc->sweep(id, sent);
+      if (!v) return {.text = "", .last = false, .gone = true};
+      if (v->version == seen) return {};
+      seen = v->version;
+      sent += static_cast<long long>(v->rows.size());
+      const bool finished = v->status == JobStatus::kDone || v->status == JobStatus::kCancelled;
+      return {.text = "data: " + sweep_json(*v).dump() + "\n\n", .last = finished, .gone = false};
+    };
+    res.take_over = [this, poll = std::move(poll), held = place->place](int fd) mutable {
+      c_.hub.add_polled(fd, kSweepEventPeriod, std::move(poll), [held]() mutable { held.reset(); });
     };
   });
 }

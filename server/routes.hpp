@@ -1,7 +1,6 @@
 // The HTTP API's routes over the service, on the server's own transport.
 #pragma once
 
-#include <atomic>
 #include <memory>
 #include <string>
 
@@ -14,7 +13,6 @@ namespace usv::server {
 struct RouteContext {
   Service& service;
   StreamHub& hub;                    // takes over every stream's socket
-  const std::atomic<bool>& stopping;  // the server is stopping: answers in progress end
   std::string proxy;                 // the reverse proxy's address (its X-Forwarded-For names the client); empty: none
   std::string web_dir;               // the dashboard's files; empty: none served
 };

@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <functional>
 
+#include "server/http_message.hpp"
+
 namespace usv::server {
 
 // One hub thread and the streams it writes. A session's streams all go to
@@ -30,6 +32,8 @@ struct StreamHub::Thread {
   void take_incoming();
   // One event (or heartbeat) for `s` if it is due or its session changed.
   void step(HubStream& s, Clock::time_point now);
+  // A polled stream: asked for its event when due.
+  void step_polled(HubStream& s, Clock::time_point now);
   std::shared_ptr<const Session::SharedEvent> make_event(HubStream& s, long long tick, std::uint64_t change);
   // Writes what it can of `text` as one chunk without blocking, keeping the
   // rest in `pending`; false when the socket failed.
@@ -79,7 +83,7 @@ void StreamHub::Thread::take_incoming() {
     fresh.swap(incoming);
   }
   for (auto& s : fresh) {
-    s->session->attach(wake);
+    if (s->session) s->session->attach(wake);
     streams.push_back(std::move(s));
   }
 }
@@ -87,12 +91,12 @@ void StreamHub::Thread::take_incoming() {
 // A stream's end: a session that is gone says so and ends the chunked
 // answer cleanly (best effort: the socket may be full); then the socket closes.
 void StreamHub::Thread::close_stream(HubStream& s, HubStream::End how) {
-  if (how == HubStream::End::kGone) {
-    static constexpr std::string_view kBye = "event: gone\ndata: {\"status\":\"gone\"}\n\n";
-    char head[24];
-    const int n = std::snprintf(head, sizeof head, "%zx\r\n", kBye.size());
-    const std::string bye = std::string(head, static_cast<std::size_t>(n)).append(kBye).append("\r\n0\r\n\r\n");
+  if (how == HubStream::End::kGone && s.session) {
+    const std::string bye = http::chunk("event: gone\ndata: {\"status\":\"gone\"}\n\n") + http::chunk("");
     [[maybe_unused]] const ssize_t put = ::send(s.fd, bye.data(), bye.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+  } else if (how == HubStream::End::kGone || how == HubStream::End::kDone) {
+    const std::string end = http::chunk("");  // the chunked answer's end
+    [[maybe_unused]] const ssize_t put = ::send(s.fd, end.data(), end.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
   }
   s.end = how;
   ::shutdown(s.fd, SHUT_RDWR);
@@ -101,11 +105,33 @@ void StreamHub::Thread::close_stream(HubStream& s, HubStream::End how) {
 }
 
 void StreamHub::Thread::finish(HubStream& s, HubStream::End how) {
-  s.session->detach(wake);
+  if (s.session) s.session->detach(wake);
   close_stream(s, how);
 }
 
+void StreamHub::Thread::step_polled(HubStream& s, Clock::time_point now) {
+  if (now + kHubSlack < s.next_event) return;
+  s.next_event = now + s.period;
+  if (!flush(s, now)) return finish(s, HubStream::End::kCut);
+  if (!s.pending.empty()) {  // still full from before: ask again next time, or give up on it
+    if (now - s.last_progress > kSlowReaderTimeout) {
+      ++dropped;
+      finish(s, HubStream::End::kCut);
+    }
+    return;
+  }
+  const Poll p = s.poll();
+  if (p.gone) return finish(s, HubStream::End::kGone);
+  if (p.text.empty()) return;
+  ++sent;
+  ++encoded;
+  s.last_write = now;
+  if (!send_chunk(s, p.text, now)) return finish(s, HubStream::End::kCut);
+  if (p.last) finish(s, flush(s, now) && s.pending.empty() ? HubStream::End::kDone : HubStream::End::kCut);
+}
+
 void StreamHub::Thread::step(HubStream& s, Clock::time_point now) {
+  if (!s.session) return step_polled(s, now);
   Session& session = *s.session;
   if (session.closed()) {  // deleted or reclaimed: the connection's thread ends the answer
     finish(s, flush(s, now) && s.pending.empty() ? HubStream::End::kGone : HubStream::End::kCut);
@@ -229,13 +255,26 @@ void StreamHub::add(int fd, std::shared_ptr<Session> session, std::chrono::nanos
   s->phase = std::chrono::nanoseconds(static_cast<std::int64_t>(h % static_cast<std::size_t>(period.count())));
   s->max_rows = max_rows;
   s->session = std::move(session);
+  start(std::move(s), h);
+}
+
+void StreamHub::add_polled(int fd, std::chrono::nanoseconds period, PollFunction poll, std::function<void()> on_end) {
+  auto s = std::make_shared<HubStream>();
+  s->fd = fd;
+  s->on_end = std::move(on_end);
+  s->period = period;
+  s->poll = std::move(poll);
+  start(std::move(s), static_cast<std::size_t>(fd) * 7);
+}
+
+void StreamHub::start(std::shared_ptr<HubStream> s, std::size_t hash) {
   s->last_progress = Clock::now();
   // A fixed send buffer (no autotuning): a reader that stops reading fills
   // it within about a second of events, instead of after megabytes.
   const int sndbuf = 128 * 1024;
-  ::setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
+  ::setsockopt(s->fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
   if (stopping_.load()) return Thread::close_stream(*s, HubStream::End::kCut);
-  threads_[(h / 7) % threads_.size()]->add(std::move(s));
+  threads_[(hash / 7) % threads_.size()]->add(std::move(s));
 }
 
 void StreamHub::stop() {

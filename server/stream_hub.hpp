@@ -32,15 +32,28 @@ inline constexpr auto kHeartbeat = std::chrono::seconds(1);  // a stream with no
 inline constexpr auto kSlowReaderTimeout = std::chrono::seconds(2);
 inline constexpr auto kHubSlack = std::chrono::milliseconds(2);  // streams due this soon go out in one wake-up
 
+// What a polled stream (StreamHub::add_polled) says when asked: an event's
+// text, or none when nothing changed; whether it was the last (the answer
+// then ends cleanly); or that its subject is gone.
+struct Poll {
+  std::string text;
+  bool last = false;
+  bool gone = false;
+};
+using PollFunction = std::function<Poll()>;
+
 // One stream the hub writes.
 class HubStream {
  public:
-  enum class End { kOpen, kGone, kCut };  // kGone: the session was removed (end the answer cleanly)
+  // kGone: the session was removed (end the answer cleanly, saying so);
+  // kDone: a polled stream's last event is out (end the answer cleanly).
+  enum class End { kOpen, kGone, kDone, kCut };
 
  private:
   friend class StreamHub;
   int fd = -1;
-  std::shared_ptr<Session> session;
+  std::shared_ptr<Session> session;  // null for a polled stream
+  PollFunction poll;                 // a polled stream's events
   std::chrono::nanoseconds period{}, phase{};
   std::size_t max_rows = 1;
   long long cursor = -1;  // newest sample sent
@@ -66,6 +79,10 @@ class StreamHub {
   // session ended, or the hub stopped), then calls `on_end`.
   void add(int fd, std::shared_ptr<Session> session, std::chrono::nanoseconds period, std::size_t max_rows,
            std::function<void()> on_end);
+  // Takes over `fd` likewise for events that `poll` makes, asked at most
+  // once every `period` (a sweep's progress): it ends after the event poll
+  // calls the last, or when poll says its subject is gone.
+  void add_polled(int fd, std::chrono::nanoseconds period, PollFunction poll, std::function<void()> on_end);
   // Ends every stream as cut and joins the threads; safe to call twice.
   void stop();
 
@@ -79,6 +96,7 @@ class StreamHub {
 
  private:
   struct Thread;
+  void start(std::shared_ptr<HubStream> s, std::size_t hash);
   std::vector<std::unique_ptr<Thread>> threads_;
   std::atomic<bool> stopping_{false};
 };

@@ -100,7 +100,7 @@ TEST(HttpMessageTest, AnswersAreWrittenWithLengthOrChunks) {
   EXPECT_EQ(write_response(res, false, true),
             "HTTP/1.1 404 Not Found\r\nContent-Type: text/plain\r\nContent-Length: 2\r\nConnection: close\r\n\r\n");
   Response streamed;
-  streamed.provider = [](const auto&) {};
+  streamed.take_over = [](int) {};
   EXPECT_NE(write_response(streamed, false, false).find("Transfer-Encoding: chunked\r\n"), std::string::npos);
   EXPECT_EQ(chunk("hello, world"), "c\r\nhello, world\r\n");
   EXPECT_EQ(chunk(""), "0\r\n\r\n");

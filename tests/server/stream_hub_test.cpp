@@ -1,7 +1,8 @@
 // The stream hub over HTTP: followers of one session share one encoding a
 // tick; a client that stops reading is skipped, then dropped, and never
 // delays another stream; a client that half-closes after its request still
-// gets the answer; behind a proxy, ids and clients.
+// gets the answer; behind a proxy, ids and clients; a polled stream (a
+// sweep's progress) on the hub alone.
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
@@ -9,6 +10,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "server/http_message.hpp"
+#include "server/stream_hub.hpp"
 #include "tests/server/server_test_util.hpp"
 
 namespace usv::server {
@@ -155,6 +158,54 @@ TEST(ProxyTest, IdsCarryTheServerIdAndClientsAreForwardedOnesBehindTheProxy) {
   for (const auto& j : {first.second, other.second}) {
     s.client().Delete("/api/sweeps/" + j["id"].get<std::string>(), bearer(j["token"]));
   }
+}
+
+}  // namespace
+}  // namespace usv::server
+
+namespace usv::server {
+namespace {
+
+// Everything the other end of `fd` writes until it closes (at most 2 s a read).
+std::string read_to_end(int fd) {
+  timeval timeout{2, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  std::string out;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(fd, buf, sizeof buf)) > 0;) out.append(buf, static_cast<std::size_t>(n));
+  return out;
+}
+
+// A polled stream (a sweep's progress) straight on the hub: each event the
+// poll makes as one chunk, none when it has nothing, and the chunked answer
+// ended cleanly after the last event or when its subject is gone.
+TEST(StreamHubPolledTest, WritesEachPolledEventAndEndsAfterTheLast) {
+  StreamHub hub(1);
+  int pair[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, pair), 0);
+  int calls = 0;  // the hub's thread alone calls the poll
+  std::atomic<bool> ended{false};
+  hub.add_polled(pair[0], 5ms, [&calls]() -> Poll {
+    switch (++calls) {
+      case 1: return {.text = "data: 1\n\n", .last = false, .gone = false};
+      case 2: return {};  // nothing new
+      default: return {.text = "data: 2\n\n", .last = true, .gone = false};
+    }
+  }, [&] { ended = true; });
+  EXPECT_EQ(read_to_end(pair[1]), http::chunk("data: 1\n\n") + http::chunk("data: 2\n\n") + http::chunk(""));
+  ::close(pair[1]);
+  hub.stop();
+  EXPECT_EQ(calls, 3);
+  EXPECT_TRUE(ended);
+}
+
+TEST(StreamHubPolledTest, AGoneSubjectEndsTheAnswer) {
+  StreamHub hub(1);
+  int pair[2];
+  ASSERT_EQ(::socketpair(AF_UNIX, SOCK_STREAM, 0, pair), 0);
+  hub.add_polled(pair[0], 5ms, [] { return Poll{.text = "", .last = false, .gone = true}; }, [] {});
+  EXPECT_EQ(read_to_end(pair[1]), http::chunk(""));
+  ::close(pair[1]);
 }
 
 }  // namespace
