@@ -17,8 +17,11 @@
 
 namespace usv::cli {
 
-// One of a program's own flags (not a table parameter): the one place that
-// names it, says whether it takes a value, and explains it for --help.
+// One of a program's own flags (not a table parameter) as the parser and
+// --help take it: its name, whether it takes a value, its help. A program
+// keeps each of its flags in one row with whatever else the flag needs
+// (usv-server's ServerFlag adds a whole number's range and the option it
+// sets, so --help shows the range and the default from the same row).
 struct Flag {
   std::string_view name;   // without the leading --
   std::string_view value;  // the value's placeholder in --help; empty: takes no value

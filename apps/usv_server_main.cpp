@@ -3,6 +3,7 @@
 #include <malloc.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <array>
 #include <iostream>
 #include <string>
@@ -17,25 +18,69 @@ namespace {
 
 namespace cli = usv::cli;
 
-constexpr std::array<cli::Flag, 10> kFlags = {{
-    {"host", "ADDR", "address to listen on (default 127.0.0.1)"},
-    {"port", "N", "0..65535, 0 for any free port (default 8080)"},
-    {"web", "DIR", "the dashboard's folder (default " USV_DEFAULT_WEB_DIR ")"},
-    {"lessons", "DIR", "the lessons' experiment files (default " USV_DEFAULT_LESSONS_DIR ")"},
-    {"max-sessions", "N", "1..10000 (default 256)"},
-    {"max-streams", "N", "1..4000 (default 256)"},
-    {"idle-timeout", "S", "seconds before an unused session is reclaimed, 1..86400 (default 300)"},
-    {"server-id", "N", "0..255: the first two hex digits of every session and sweep id, for a proxy to route by (deploy/)"},
-    {"proxy", "ADDR", "the reverse proxy's address: its X-Forwarded-For names the client for per-client limits"},
-    {"renderer", "NAME", "how frames are drawn: osmesa or egl (default: the first of those this build has that starts)"},
-}};
+using usv::server::ServerOptions;
+
+// One of usv-server's own flags, the one place that names it: its help, and
+// for a whole number its range and where it goes in the options (its
+// default is the options' own, shown by --help).
+struct ServerFlag {
+  cli::Flag flag;
+  long long lo = 0, hi = -1;  // a whole number in [lo, hi]; hi < lo: text
+  void (*set)(ServerOptions&, long long) = nullptr;
+  long long (*get)(const ServerOptions&) = nullptr;
+};
+
+const ServerFlag kServerFlags[] = {
+    {{"host", "ADDR", "address to listen on (default 127.0.0.1)"}},
+    {{"port", "N", "0 for any free port"}, 0, 65535,
+     [](ServerOptions& o, long long n) { o.port = static_cast<int>(n); }, [](const ServerOptions& o) -> long long { return o.port; }},
+    {{"web", "DIR", "the dashboard's folder (default " USV_DEFAULT_WEB_DIR ")"}},
+    {{"lessons", "DIR", "the lessons' experiment files (default " USV_DEFAULT_LESSONS_DIR ")"}},
+    {{"max-sessions", "N", "live sessions at once"}, 1, 10000,
+     [](ServerOptions& o, long long n) { o.max_sessions = static_cast<std::size_t>(n); },
+     [](const ServerOptions& o) { return static_cast<long long>(o.max_sessions); }},
+    {{"max-streams", "N", "streams served at once"}, 1, 4000,
+     [](ServerOptions& o, long long n) { o.max_streams = static_cast<std::size_t>(n); },
+     [](const ServerOptions& o) { return static_cast<long long>(o.max_streams); }},
+    {{"idle-timeout", "S", "seconds before an unused session is reclaimed"}, 1, 86400,
+     [](ServerOptions& o, long long n) { o.idle_timeout = std::chrono::seconds(n); },
+     [](const ServerOptions& o) { return static_cast<long long>(o.idle_timeout.count()); }},
+    {{"server-id", "N", "the first two hex digits of every session and sweep id, for a proxy to route by (deploy/)"}, 0,
+     255, [](ServerOptions& o, long long n) { o.server_id = static_cast<int>(n); }, nullptr},
+    {{"proxy", "ADDR", "the reverse proxy's address: its X-Forwarded-For names the client for per-client limits"}},
+    {{"renderer", "NAME", "how frames are drawn: osmesa or egl (default: the first of those this build has that starts)"}},
+};
+
+// The flags as the parser and --help take them, the help of a whole-number
+// flag with its range and default.
+const std::vector<cli::Flag>& flags() {
+  static const std::vector<std::string> helps = [] {
+    std::vector<std::string> h;
+    const ServerOptions defaults;
+    for (const ServerFlag& f : kServerFlags) {
+      std::string text(f.flag.help);
+      if (f.hi >= f.lo) {
+        text = std::to_string(f.lo) + ".." + std::to_string(f.hi) + ": " + text;
+        if (f.get) text += " (default " + std::to_string(f.get(defaults)) + ")";
+      }
+      h.push_back(std::move(text));
+    }
+    return h;
+  }();
+  static const std::vector<cli::Flag> out = [] {
+    std::vector<cli::Flag> v;
+    for (std::size_t i = 0; i < std::size(kServerFlags); ++i) v.push_back({kServerFlags[i].flag.name, kServerFlags[i].flag.value, helps[i]});
+    return v;
+  }();
+  return out;
+}
 
 void print_help() {
   std::cout << "usage: usv-server [--host 127.0.0.1] [--port 8080] [--web DIR] [--lessons DIR] [--max-sessions N]\n"
                "                  [--max-streams N] [--idle-timeout S] [--server-id N] [--proxy ADDR] [--renderer osmesa|egl]\n"
                "                  [--<key> <value> ...] [--config FILE.json]\n\n"
                "Serves the dashboard and the API under /api; runs until SIGINT/SIGTERM.\n"
-            << cli::flags_help(kFlags)
+            << cli::flags_help(flags())
             << "\nParameters (the defaults of every new session; also keys of --config FILE.json):\n"
             << cli::params_help();
 }
@@ -49,7 +94,7 @@ int main(int argc, char** argv) {
   // two), while 1,000 streams ran no slower (docs/BENCHMARKS.md). Kept with
   // the transport's few threads. Before any thread exists.
   mallopt(M_ARENA_MAX, 2);
-  const cli::Parsed args = cli::parse(argc, argv, kFlags);
+  const cli::Parsed args = cli::parse(argc, argv, flags());
   if (args.help) {
     print_help();
     return 0;
@@ -61,29 +106,22 @@ int main(int argc, char** argv) {
   std::vector<usv::ParamError> errors = args.errors;
   std::string renderer_backend;
   for (const auto& [name, value] : args.other) {
-    long long n = 0;
-    auto whole = [&](long long lo, long long hi) {
-      if (cli::parse_whole(value, lo, hi, n)) return true;
-      errors.push_back({name, "--" + name + " takes a whole number from " + std::to_string(lo) + " to " +
-                                  std::to_string(hi) + ", not '" + value + "'"});
-      return false;
-    };
-    if (name == "host") {
+    const ServerFlag& f = *std::find_if(std::begin(kServerFlags), std::end(kServerFlags),
+                                        [&](const ServerFlag& row) { return row.flag.name == name; });
+    if (f.hi >= f.lo) {
+      long long n = 0;
+      if (!cli::parse_whole(value, f.lo, f.hi, n)) {
+        errors.push_back({name, "--" + name + " takes a whole number from " + std::to_string(f.lo) + " to " +
+                                    std::to_string(f.hi) + ", not '" + value + "'"});
+      } else {
+        f.set(options, n);
+      }
+    } else if (name == "host") {
       options.host = value;
     } else if (name == "lessons") {
       options.lessons_dir = value;
     } else if (name == "web") {
       options.web_dir = value;
-    } else if (name == "port" && whole(0, 65535)) {
-      options.port = static_cast<int>(n);
-    } else if (name == "max-sessions" && whole(1, 10000)) {
-      options.max_sessions = static_cast<std::size_t>(n);
-    } else if (name == "max-streams" && whole(1, 4000)) {
-      options.max_streams = static_cast<std::size_t>(n);
-    } else if (name == "idle-timeout" && whole(1, 86400)) {
-      options.idle_timeout = std::chrono::seconds(n);
-    } else if (name == "server-id" && whole(0, 255)) {
-      options.server_id = static_cast<int>(n);
     } else if (name == "proxy") {
       options.proxy = value;
     } else if (name == "renderer") {

@@ -1,9 +1,10 @@
 // The ship picture as data: every shape the picture is made of (compass ring
 // and ticks, heading-error wedge and scale, trail, turn-rate arc, desired-
 // heading marker, hull, rudder, rudder gauge), with its colour and the frame it
-// is drawn in. Both drawings of the ship read this one description: the OSMesa
-// renderer tessellates it (scene_triangles), and the dashboard receives it as
-// JSON (GET /api/ship) and fills the same shapes on its canvas. The rules that
+// is drawn in. Both drawings of the ship read this one description: the
+// renderers (OSMesa, EGL) tessellate it (scene_triangles), and the dashboard
+// receives it as JSON (GET /api/schema, its "ship") and fills the same shapes
+// on its canvas. The rules that
 // turn it into pixels are stated here once; web/ship.js follows them.
 //
 // Coordinates. S = min(width, height) pixels. A frame's points are (x, y) in
