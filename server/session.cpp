@@ -1,7 +1,5 @@
 #include "server/session.hpp"
 
-#include <cerrno>
-
 #include <algorithm>
 #include <cmath>
 
@@ -9,15 +7,6 @@
 #include "server/ids.hpp"
 
 namespace usv::server {
-namespace {
-
-// The time passed with an event that changes no pacing (parameters, the
-// comparison): only pause, resume, the time scale and a reset re-anchor the
-// clock, and those come with the caller's time.
-constexpr Clock::time_point kNoPacing{};
-
-}  // namespace
-
 const char* status_name(SessionStatus s) {
   switch (s) {
     case SessionStatus::kRunning: return "running";
@@ -66,12 +55,12 @@ std::optional<Experiment> Session::experiment() const {
   if (timeline_full_) return std::nullopt;
   Experiment x = start_;
   x.events = timeline_;
-  x.end_k = run_->main().sample().k;
+  x.end_k = state_.run->main().sample().k;
   return x;
 }
 
 bool Session::play_script_locked(Clock::time_point now) {
-  while (script_next_ < script_.size() && script_[script_next_].k == run_->main().sample().k) {
+  while (script_next_ < script_.size() && script_[script_next_].k == state_.run->main().sample().k) {
     apply_event_locked(script_[script_next_++], now);
     if (status_ == SessionStatus::kPaused) return false;
   }
@@ -86,17 +75,17 @@ void Session::set_paused_locked(bool paused, Clock::time_point now) {
   }
 }
 
-void Session::apply_event_locked(ExperimentEvent e, Clock::time_point now) {
-  e.k = run_->main().sample().k;  // where it takes effect: between this sample and the next
+void Session::apply_event_locked(ExperimentEvent e, std::optional<Clock::time_point> now) {
+  e.k = state_.run->main().sample().k;  // where it takes effect: between this sample and the next
   switch (e.kind) {
     case EventKind::kParams:
       apply_sample_event(state_, e);
       ++params_version_;
       break;
     case EventKind::kReset: {
-      const Simulation* cmp = run_->comparison();
-      const bool pending = requested_ != run_->main().params() ||
-                           (cmp != nullptr && run_->overrides()->apply(requested_) != cmp->params());
+      const Simulation* cmp = state_.run->comparison();
+      const bool pending = state_.requested != state_.run->main().params() ||
+                           (cmp != nullptr && state_.run->overrides()->apply(state_.requested) != cmp->params());
       apply_sample_event(state_, e);
       if (pending) ++params_version_;
       ring_.clear();
@@ -104,18 +93,18 @@ void Session::apply_event_locked(ExperimentEvent e, Clock::time_point now) {
       record_latest();
       status_ = SessionStatus::kRunning;
       resyncs_ = 0;
-      reanchor(now);
+      reanchor(now.value());
       break;
     }
     case EventKind::kCompareSet:
       apply_sample_event(state_, e);
       // Set mid-run, the comparison is the main loop up to here: so is its history.
-      if (run_->comparison_from_k() > 0) {
+      if (state_.run->comparison_from_k() > 0) {
         cmp_ring_ = ring_;
       } else {
         if (cmp_ring_.capacity() == 0) cmp_ring_ = SampleRing(kRingCapacity);
         cmp_ring_.clear();
-        const Simulation& c = *run_->comparison();
+        const Simulation& c = *state_.run->comparison();
         cmp_ring_.push(0, stream_row(c.sample(), c.params()));
       }
       ++params_version_;
@@ -134,15 +123,15 @@ void Session::apply_event_locked(ExperimentEvent e, Clock::time_point now) {
       std::swap(ring_, cmp_ring_);
       ++params_version_;
       break;
-    case EventKind::kPause: set_paused_locked(true, now); break;
-    case EventKind::kResume: set_paused_locked(false, now); break;
+    case EventKind::kPause: set_paused_locked(true, now.value()); break;
+    case EventKind::kResume: set_paused_locked(false, now.value()); break;
     case EventKind::kTimeScale:
       time_scale_ = e.time_scale;
-      reanchor(now);
+      reanchor(now.value());
       break;
     case EventKind::kNote:
       note_ = NoteView{notes_seen_++, e.k, e.title, e.text, e.pause};
-      if (e.pause) set_paused_locked(true, now);
+      if (e.pause) set_paused_locked(true, now.value());
       break;
   }
   if (timeline_.size() < kMaxTimelineEvents) {
@@ -157,24 +146,24 @@ bool Session::token_matches(const std::string& token) const { return same_token(
 
 void Session::reanchor(Clock::time_point now) {
   anchor_wall_ = now;
-  anchor_k_ = run_->main().sample().k;
+  anchor_k_ = state_.run->main().sample().k;
   lag_s_ = 0;
 }
 
 void Session::record_latest() {
-  const Simulation& main = run_->main();
+  const Simulation& main = state_.run->main();
   ring_.push(main.sample().k, stream_row(main.sample(), main.params()));
-  const Simulation* cmp = run_->comparison();
+  const Simulation* cmp = state_.run->comparison();
   if (cmp != nullptr && cmp->status() == RunStatus::kRunning) {
     cmp_ring_.push(cmp->sample().k, stream_row(cmp->sample(), cmp->params()));
   }
 }
 
 void Session::step_locked() {
-  const Simulation* cmp = run_->comparison();
+  const Simulation* cmp = state_.run->comparison();
   const bool cmp_was_running = cmp != nullptr && cmp->status() == RunStatus::kRunning;
-  run_->step();
-  if (run_->main().status() == RunStatus::kDiverged) {
+  state_.run->step();
+  if (state_.run->main().status() == RunStatus::kDiverged) {
     status_ = SessionStatus::kDiverged;
     return;
   }
@@ -182,53 +171,15 @@ void Session::step_locked() {
   if (cmp_was_running && cmp->status() == RunStatus::kDiverged) changed();  // it says so at once
 }
 
-void Session::changed() {
-  ++change_version_;
-  wake_all();
-}
-
-void Session::attach(Waiter& w) const {
-  std::lock_guard lock(waiters_m_);
-  waiters_.push_back(&w);
-}
-
-void Session::detach(Waiter& w) const {
-  std::lock_guard lock(waiters_m_);
-  const auto it = std::find(waiters_.begin(), waiters_.end(), &w);  // one attachment: a hub thread holds one a stream
-  if (it != waiters_.end()) waiters_.erase(it);
-}
-
-void Session::wake_all() const {
-  std::lock_guard lock(waiters_m_);
-  for (Waiter* w : waiters_) w->post();  // a waiter between its check and its sleep returns at once
-}
-
-Session::Waiter::Waiter() { sem_init(&sem, 0, 0); }
-Session::Waiter::~Waiter() { sem_destroy(&sem); }
-
-void Session::Waiter::post() {
-  int v = 0;
-  if (sem_getvalue(&sem, &v) == 0 && v > 0) return;  // already awake; a wake-up more is harmless anyway
-  sem_post(&sem);
-}
-
-void Session::Waiter::sleep_until(Clock::time_point deadline) {
-  // steady_clock is CLOCK_MONOTONIC.
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline.time_since_epoch()).count();
-  const timespec ts{static_cast<time_t>(ns / 1'000'000'000), static_cast<long>(ns % 1'000'000'000)};
-  while (sem_clockwait(&sem, CLOCK_MONOTONIC, &ts) != 0 && errno == EINTR) {
-  }
-}
-
 void Session::advance(Clock::time_point now, long long max_steps) {
   std::lock_guard lock(m_);
   if (status_ != SessionStatus::kRunning) return;
-  const double dt = run_->main().params().dt;
+  const double dt = state_.run->main().params().dt;
   const double elapsed_s = std::chrono::duration<double>(now - anchor_wall_).count();
   // A sample is due once its time has come; the millionth of a sample keeps
   // float rounding (1.0 / 0.001 = 999.99...) from holding it back a tick.
   const long long target_k = anchor_k_ + static_cast<long long>(elapsed_s * time_scale_ / dt + 1e-6);
-  for (long long budget = std::min(target_k - run_->main().sample().k, max_steps); budget > 0; --budget) {
+  for (long long budget = std::min(target_k - state_.run->main().sample().k, max_steps); budget > 0; --budget) {
     if (!play_script_locked(now)) return;  // the experiment paused here
     step_locked();
     if (status_ == SessionStatus::kDiverged) {
@@ -237,7 +188,7 @@ void Session::advance(Clock::time_point now, long long max_steps) {
     }
   }
   if (!play_script_locked(now)) return;  // what is due at the newest sample shows at once
-  lag_s_ = std::max(0.0, static_cast<double>(target_k - run_->main().sample().k) * dt / time_scale_);
+  lag_s_ = std::max(0.0, static_cast<double>(target_k - state_.run->main().sample().k) * dt / time_scale_);
   if (lag_s_ > kResyncLag_s) {  // fell behind: resync rather than burst
     ++resyncs_;
     reanchor(now);
@@ -246,20 +197,20 @@ void Session::advance(Clock::time_point now, long long max_steps) {
 
 std::vector<ParamError> Session::patch_params(const std::function<std::vector<ParamError>(Params&)>& edit) {
   std::lock_guard lock(m_);
-  Params next = requested_;
+  Params next = state_.requested;
   std::vector<ParamError> errors = edit(next);
-  if (errors.empty() && run_->has_comparison()) errors = validate_comparison(next, *run_->overrides());
+  if (errors.empty() && state_.run->has_comparison()) errors = validate_comparison(next, *state_.run->overrides());
   if (!errors.empty()) return errors;
   // Between two steps: the pacer holds this lock while stepping.
   ExperimentEvent e;
   e.kind = EventKind::kParams;
-  e.params = changed_values(requested_, next);
+  e.params = changed_values(state_.requested, next);
   if (e.params.empty()) {  // nothing changes: an answer, and nothing to record
     ++params_version_;
     changed();
     return {};
   }
-  apply_event_locked(std::move(e), kNoPacing);
+  apply_event_locked(std::move(e), std::nullopt);
   return {};
 }
 
@@ -306,54 +257,54 @@ std::optional<Error> Session::control(Action action, std::optional<double> time_
 
 std::vector<ParamError> Session::set_comparison(const Overrides& o) {
   std::lock_guard lock(m_);
-  if (auto errors = validate_comparison(requested_, o); !errors.empty()) return errors;
+  if (auto errors = validate_comparison(state_.requested, o); !errors.empty()) return errors;
   ExperimentEvent e;
   e.kind = EventKind::kCompareSet;
   e.overrides = o;
-  apply_event_locked(std::move(e), kNoPacing);
+  apply_event_locked(std::move(e), std::nullopt);
   return {};
 }
 
 std::optional<std::vector<ParamError>> Session::edit_comparison(
     const std::function<std::vector<ParamError>(Overrides&)>& edit) {
   std::lock_guard lock(m_);
-  if (!run_->has_comparison()) return std::nullopt;
-  Overrides next = *run_->overrides();
+  if (!state_.run->has_comparison()) return std::nullopt;
+  Overrides next = *state_.run->overrides();
   std::vector<ParamError> errors = edit(next);
-  if (errors.empty()) errors = validate_comparison(requested_, next);
+  if (errors.empty()) errors = validate_comparison(state_.requested, next);
   if (!errors.empty()) return errors;
   ExperimentEvent e;
   e.kind = EventKind::kCompareChange;
   e.overrides = next;
-  apply_event_locked(std::move(e), kNoPacing);
+  apply_event_locked(std::move(e), std::nullopt);
   return std::vector<ParamError>{};
 }
 
 bool Session::clear_comparison() {
   std::lock_guard lock(m_);
-  if (!run_->has_comparison()) return false;
+  if (!state_.run->has_comparison()) return false;
   ExperimentEvent e;
   e.kind = EventKind::kCompareRemove;
-  apply_event_locked(std::move(e), kNoPacing);
+  apply_event_locked(std::move(e), std::nullopt);
   return true;
 }
 
 std::optional<Error> Session::swap_comparison() {
   std::lock_guard lock(m_);
-  if (!run_->has_comparison()) return Error::of(ErrorKind::kConflict, "This session has no comparison to swap with.");
-  if (run_->comparison()->status() != RunStatus::kRunning) {
+  if (!state_.run->has_comparison()) return Error::of(ErrorKind::kConflict, "This session has no comparison to swap with.");
+  if (state_.run->comparison()->status() != RunStatus::kRunning) {
     return Error::of(ErrorKind::kConflict, "The comparison has diverged: reset the session, then swap.");
   }
   if (status_ == SessionStatus::kDiverged) return Error::of(ErrorKind::kConflict, "The main loop has diverged: reset the session, then swap.");
   ExperimentEvent e;
   e.kind = EventKind::kSwap;
-  apply_event_locked(std::move(e), kNoPacing);
+  apply_event_locked(std::move(e), std::nullopt);
   return {};
 }
 
 void Session::copy_status_locked(SessionStatusView& v) const {
   v.status = status_;
-  const Simulation& main = run_->main();
+  const Simulation& main = state_.run->main();
   if (status_ == SessionStatus::kDiverged) v.reason = main.divergence_reason();
   v.params_version = params_version_;
   v.time_scale = time_scale_;
@@ -361,9 +312,9 @@ void Session::copy_status_locked(SessionStatusView& v) const {
   v.metrics = main.metrics();
   v.lag_s = lag_s_;
   v.resyncs = resyncs_;
-  if (const Simulation* cmp = run_->comparison()) {
-    v.comparison = ComparisonStatus{*run_->overrides(), cmp->status(), cmp->divergence_reason(),
-                                    run_->comparison_from_k(), cmp->metrics()};
+  if (const Simulation* cmp = state_.run->comparison()) {
+    v.comparison = ComparisonStatus{*state_.run->overrides(), cmp->status(), cmp->divergence_reason(),
+                                    state_.run->comparison_from_k(), cmp->metrics()};
   }
   v.note = note_;
   v.script_left = static_cast<long long>(script_.size() - script_next_);
@@ -376,12 +327,12 @@ SessionView Session::view() const {
   v.id = id_;
   v.label = label_;
   v.created = created_;
-  v.in_force = run_->main().params();
-  v.requested = requested_;
-  v.sample = run_->main().sample();
-  if (const Simulation* cmp = run_->comparison()) {
+  v.in_force = state_.run->main().params();
+  v.requested = state_.requested;
+  v.sample = state_.run->main().sample();
+  if (const Simulation* cmp = state_.run->comparison()) {
     v.cmp_in_force = cmp->params();
-    v.cmp_requested = run_->overrides()->apply(requested_);
+    v.cmp_requested = state_.run->overrides()->apply(state_.requested);
     v.cmp_sample = cmp->sample();
   }
   return v;
@@ -403,7 +354,7 @@ StreamBatch Session::stream_batch(long long after_k, std::size_t max_rows, long 
     std::reverse(b.ks.begin(), b.ks.end());
     b.rows.reserve(b.ks.size());
     for (long long k : b.ks) b.rows.push_back(ring_.at(k));
-    if (run_->has_comparison()) {
+    if (state_.run->has_comparison()) {
       b.cmp_rows.resize(b.ks.size());
       b.cmp_has.resize(b.ks.size());
       for (std::size_t i = 0; i < b.ks.size(); ++i) {
@@ -420,38 +371,11 @@ StreamBatch Session::stream_batch(long long after_k, std::size_t max_rows, long 
   return b;
 }
 
-void Session::close() {
-  closed_ = true;
-  wake_all();
-}
-
-std::shared_ptr<const Session::SharedEvent> Session::shared_event(std::int64_t period_ns, std::size_t max_rows,
-                                                                  long long tick, std::uint64_t change,
-                                                                  long long after_k) const {
-  std::lock_guard lock(events_m_);
-  std::shared_ptr<const SharedEvent> same_tick;
-  for (const auto& e : shared_events_) {
-    if (e->period_ns != period_ns || e->max_rows != max_rows || e->tick != tick || e->change != change) continue;
-    if (e->after_k == after_k) return e;
-    if (!same_tick || e->last_k > same_tick->last_k) same_tick = e;
-  }
-  return same_tick;
-}
-
-void Session::store_shared_event(std::shared_ptr<const SharedEvent> e) const {
-  std::lock_guard lock(events_m_);
-  if (shared_events_.size() < kSharedEvents) {
-    shared_events_.push_back(std::move(e));
-    return;
-  }
-  shared_events_[next_shared_++ % kSharedEvents] = std::move(e);  // the oldest goes
-}
-
 Session::FrameState Session::frame_state() const {
   std::lock_guard lock(m_);
-  const Simulation& main = run_->main();
+  const Simulation& main = state_.run->main();
   FrameState f{main.sample(), main.params(), {}, std::nullopt};
-  if (const Simulation* cmp = run_->comparison()) f.ghost = cmp->sample();
+  if (const Simulation* cmp = state_.run->comparison()) f.ghost = cmp->sample();
   if (ring_.empty()) return f;
   static constexpr std::size_t kPsi = stream_column("psi");
   static_assert(kPsi < kStreamColumnCount);

@@ -1,11 +1,13 @@
-// One live session: a Simulation advanced to where a clock says it should be,
-// its pause/step/reset state machine, live parameter changes applied between
-// two steps, and a ring of recent samples that stream clients read at their
-// own pace. Every method that depends on time takes the time: the caller (the
-// pacer thread, an HTTP handler, or a test) supplies the clock.
+// One live session, the live run: the main loop and its comparison advanced
+// to where a clock says they should be, the pause/step/reset state machine,
+// live parameter changes applied between two steps, the timeline it records,
+// and the rings of recent samples its streams read (written at every step,
+// so under the run's one lock). What its streams share beyond that (the
+// change version and the hub's waiters, the events the hub made, the
+// streams open) is its channel (server/stream_channel.hpp), with locks of
+// its own. Every method that depends on time takes the time: the caller
+// (the pacer thread, an HTTP handler, or a test) supplies the clock.
 #pragma once
-
-#include <semaphore.h>
 
 #include <atomic>
 #include <chrono>
@@ -19,13 +21,12 @@
 
 #include "server/outcome.hpp"
 #include "server/sample_ring.hpp"
+#include "server/stream_channel.hpp"
 #include "sim/comparison.hpp"
 #include "sim/experiment.hpp"
 #include "sim/simulation.hpp"
 
 namespace usv::server {
-
-using Clock = std::chrono::steady_clock;
 
 enum class SessionStatus { kRunning, kPaused, kDiverged };
 const char* status_name(SessionStatus s);
@@ -151,46 +152,11 @@ class Session {
   // most `max_rows` (decimated evenly, always ending with the last of them).
   StreamBatch stream_batch(long long after_k, std::size_t max_rows, long long up_to_k = -1) const;
 
-  // What a stream hub thread sleeps on between its events: a semaphore, so
-  // that the hub and the pacer never queue on the session's lock to wake
-  // up, and a sleep costs one futex call (a condition variable's lock costs
-  // a second one on every wake-up). A change and close() post to every
-  // waiter attached (once per attachment).
-  struct Waiter {
-    Waiter();
-    ~Waiter();
-    Waiter(const Waiter&) = delete;
-    Waiter& operator=(const Waiter&) = delete;
-    void post();
-    void sleep_until(Clock::time_point deadline);  // returns early after a post
-    sem_t sem;
-  };
-  void attach(Waiter& w) const;
-  void detach(Waiter& w) const;
-  std::uint64_t change_version() const { return change_version_.load(); }
+  // What its streams share apart from the run: the change version and the
+  // hub's waiters, the shared events, the streams open.
+  StreamChannel& channel() const { return channel_; }
   // Removed from its manager (deleted or reclaimed): its streams end.
-  void close();
-  bool closed() const { return closed_.load(); }
-
-  // The stream events made last, shared by every stream of the session of
-  // the same kind (a rate and a size) that is due at the same tick from the
-  // same cursor: a class following one run costs one encoding a tick. A
-  // change between two ticks splits a class in two (those sent before it,
-  // those after); each half shares its own event.
-  struct SharedEvent {
-    std::int64_t period_ns = 0;
-    std::size_t max_rows = 0;
-    long long tick = 0;           // which tick of the period it was made for
-    std::uint64_t change = 0;     // the change version it was made at
-    long long after_k = -1, last_k = -1;  // it carries the rows (after_k, last_k]
-    std::string text;             // "data: ...\n\n"
-  };
-  // The event for (period, max_rows) made at `tick` and `change` from
-  // `after_k`; failing that, the one of that tick and change that reaches
-  // furthest (a stream joins it with rows up to its end); else null.
-  std::shared_ptr<const SharedEvent> shared_event(std::int64_t period_ns, std::size_t max_rows, long long tick,
-                                                  std::uint64_t change, long long after_k) const;
-  void store_shared_event(std::shared_ptr<const SharedEvent> e) const;
+  void close() { channel_.close(); }
 
   // The current sample, the parameters in force and the trail's headings
   // (scene/scene_builder.hpp), for a frame.
@@ -204,38 +170,30 @@ class Session {
 
   void touch(Clock::time_point now);  // a client used the session
   Clock::time_point last_used() const;
-  int& streams_open() { return streams_open_; }  // guarded by the manager
 
  private:
   void reanchor(Clock::time_point now);
   void copy_status_locked(SessionStatusView& v) const;
   void record_latest();
-  void changed();  // bumps the change version and wakes the streams
-  void wake_all() const;  // posts to every attached waiter
+  void changed() { channel_.changed(); }  // bumps the change version and wakes the streams
   void step_locked();  // one sample of both loops; the status follows them
   // Every change goes through here, the session's own and an experiment's:
   // the event's effect on the loops (apply_sample_event) and on the rings,
   // status and pacing, then recorded on the timeline at the current sample.
-  void apply_event_locked(ExperimentEvent e, Clock::time_point now);
+  // `now`: the time of a pacing event (pause, resume, time scale, reset, a
+  // pausing note); none for the others, which leave the pacing alone.
+  void apply_event_locked(ExperimentEvent e, std::optional<Clock::time_point> now);
   // Applies the script's events due at the current sample; false if one paused the run.
   bool play_script_locked(Clock::time_point now);
   void set_paused_locked(bool paused, Clock::time_point now);
 
   const std::string id_, token_, label_;
   const std::chrono::system_clock::time_point created_;
-  std::atomic<bool> closed_{false};
+  mutable StreamChannel channel_;
 
-  mutable std::mutex events_m_;
-  static constexpr std::size_t kSharedEvents = 8;  // kinds of stream and cursors of one tick are few
-  mutable std::vector<std::shared_ptr<const SharedEvent>> shared_events_;
-  mutable std::size_t next_shared_ = 0;
-
+  // The one lock of the live run: everything below.
   mutable std::mutex m_;
-  mutable std::mutex waiters_m_;
-  mutable std::vector<Waiter*> waiters_;
-  RunState state_;  // the requested parameters and the two loops
-  Params& requested_ = state_.requested;
-  std::unique_ptr<Lockstep>& run_ = state_.run;  // the main loop and its comparison
+  RunState state_;  // the requested parameters and the two loops (main and comparison)
   Experiment start_;  // where the run started (params, comparison, time scale, title)
   std::vector<ExperimentEvent> timeline_;  // every accepted change since
   bool timeline_full_ = false;
@@ -254,7 +212,6 @@ class Session {
   long long resyncs_ = 0;
   double lag_s_ = 0;
   Clock::time_point last_used_;
-  int streams_open_ = 0;
 };
 
 }  // namespace usv::server

@@ -64,13 +64,13 @@ std::size_t SessionManager::size() const {
 
 void SessionManager::stream_opened(Session& s) {
   std::lock_guard lock(m_);
-  ++s.streams_open();
+  s.channel().stream_opened();
 }
 
 void SessionManager::stream_closed(Session& s, Clock::time_point now) {
   {
     std::lock_guard lock(m_);
-    --s.streams_open();
+    s.channel().stream_closed();
   }
   s.touch(now);
 }
@@ -89,7 +89,7 @@ void SessionManager::reclaim_idle(Clock::time_point now) {
     std::lock_guard lock(m_);
     for (auto it = sessions_.begin(); it != sessions_.end();) {
       Session& s = *it->second;
-      if (s.streams_open() == 0 && now - s.last_used() > options_.idle_timeout) {
+      if (s.channel().streams_open() == 0 && now - s.last_used() > options_.idle_timeout) {
         gone.push_back(it->second);
         it = sessions_.erase(it);
       } else {

@@ -34,7 +34,7 @@ struct StreamHub::Thread {
   void step(HubStream& s, Clock::time_point now);
   // A polled stream: asked for its event when due.
   void step_polled(HubStream& s, Clock::time_point now);
-  std::shared_ptr<const Session::SharedEvent> make_event(HubStream& s, long long tick, std::uint64_t change);
+  std::shared_ptr<const StreamChannel::SharedEvent> make_event(HubStream& s, long long tick, std::uint64_t change);
   // Writes what it can of `text` as one chunk without blocking, keeping the
   // rest in `pending`; false when the socket failed.
   bool send_chunk(HubStream& s, std::string_view text, Clock::time_point now);
@@ -46,7 +46,7 @@ struct StreamHub::Thread {
   std::mutex m;
   std::vector<std::shared_ptr<HubStream>> incoming;  // guarded by m
   std::vector<std::shared_ptr<HubStream>> streams;   // this thread's own
-  Session::Waiter wake;  // posted by add(), stop() and every change of a session with a stream here
+  StreamChannel::Waiter wake;  // posted by add(), stop() and every change of a session with a stream here
   std::atomic<std::uint64_t> sent{0}, encoded{0}, skipped{0}, dropped{0};
   std::thread thread;  // last: starts once the rest exists
 };
@@ -83,7 +83,7 @@ void StreamHub::Thread::take_incoming() {
     fresh.swap(incoming);
   }
   for (auto& s : fresh) {
-    if (s->session) s->session->attach(wake);
+    if (s->session) s->session->channel().attach(wake);
     streams.push_back(std::move(s));
   }
 }
@@ -105,7 +105,7 @@ void StreamHub::Thread::close_stream(HubStream& s, HubStream::End how) {
 }
 
 void StreamHub::Thread::finish(HubStream& s, HubStream::End how) {
-  if (s.session) s.session->detach(wake);
+  if (s.session) s.session->channel().detach(wake);
   close_stream(s, how);
 }
 
@@ -133,11 +133,11 @@ void StreamHub::Thread::step_polled(HubStream& s, Clock::time_point now) {
 void StreamHub::Thread::step(HubStream& s, Clock::time_point now) {
   if (!s.session) return step_polled(s, now);
   Session& session = *s.session;
-  if (session.closed()) {  // deleted or reclaimed: the connection's thread ends the answer
+  if (session.channel().closed()) {  // deleted or reclaimed: the connection's thread ends the answer
     finish(s, flush(s, now) && s.pending.empty() ? HubStream::End::kGone : HubStream::End::kCut);
     return;
   }
-  const std::uint64_t change = session.change_version();
+  const std::uint64_t change = session.channel().change_version();
   const bool due = now + kHubSlack >= s.next_event;
   if (!due && (change == s.seen_change || s.first)) return;  // a change is sent at once
   const long long tick = (now.time_since_epoch() - s.phase) / s.period;
@@ -173,12 +173,12 @@ void StreamHub::Thread::step(HubStream& s, Clock::time_point now) {
 // same kind share when it comes from the same cursor (made here if no stream
 // of that tick made it yet), else its own, with rows up to where the shared
 // one ends so that it joins them at the next tick.
-std::shared_ptr<const Session::SharedEvent> StreamHub::Thread::make_event(HubStream& s, long long tick,
+std::shared_ptr<const StreamChannel::SharedEvent> StreamHub::Thread::make_event(HubStream& s, long long tick,
                                                                           std::uint64_t change) {
   Session& session = *s.session;
   const std::int64_t period = s.period.count();
   auto encode = [&](const StreamBatch& b) {
-    auto e = std::make_shared<Session::SharedEvent>();
+    auto e = std::make_shared<StreamChannel::SharedEvent>();
     e->period_ns = period;
     e->max_rows = s.max_rows;
     e->tick = tick;
@@ -191,7 +191,7 @@ std::shared_ptr<const Session::SharedEvent> StreamHub::Thread::make_event(HubStr
     }
     return e;
   };
-  auto shared = session.shared_event(period, s.max_rows, tick, change, s.cursor);
+  auto shared = session.channel().shared_event(period, s.max_rows, tick, change, s.cursor);
   if (shared && shared->after_k == s.cursor) return shared;
   // None from this cursor: make it (to the end of this tick's furthest one,
   // if there is one, so that this stream joins the others from the next
@@ -199,7 +199,7 @@ std::shared_ptr<const Session::SharedEvent> StreamHub::Thread::make_event(HubStr
   const long long up_to = shared && shared->last_k >= s.cursor ? shared->last_k : -1;
   const StreamBatch b = session.stream_batch(s.cursor, s.max_rows, up_to);
   auto made = encode(b);
-  if (b.changed) session.store_shared_event(made);  // rows to share; a bare change is this stream's
+  if (b.changed) session.channel().store_shared_event(made);  // rows to share; a bare change is this stream's
   return made;
 }
 

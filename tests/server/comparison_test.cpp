@@ -115,7 +115,7 @@ TEST_F(ComparisonSessionTest, TheComparisonDivergesAloneAndSaysSo) {
   Params p;
   p.dt = 0.005;
   auto s = m.create(p, "", t0, overrides({{"epsilon", 0.005}}));
-  const auto version = s->change_version();
+  const auto version = s->channel().change_version();
   m.tick(t0 + 3s);
   const SessionView v = s->view();
   EXPECT_EQ(v.status, SessionStatus::kRunning);
@@ -123,7 +123,7 @@ TEST_F(ComparisonSessionTest, TheComparisonDivergesAloneAndSaysSo) {
   ASSERT_TRUE(v.comparison.has_value());
   EXPECT_EQ(v.comparison->status, RunStatus::kDiverged);
   EXPECT_FALSE(v.comparison->reason.empty());
-  EXPECT_GT(s->change_version(), version);
+  EXPECT_GT(s->channel().change_version(), version);
   const StreamBatch b = everything(*s);
   EXPECT_TRUE(b.cmp_has.front());
   EXPECT_FALSE(b.cmp_has.back());  // no row after it diverged: null in the stream

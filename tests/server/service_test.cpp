@@ -126,7 +126,7 @@ TEST_F(ServiceTest, ControlStepsAPausedSessionAndRefusesABadTimeScale) {
 TEST_F(ServiceTest, DeletedSessionsAreGone) {
   auto s = create();
   ASSERT_TRUE(service.delete_session(s->id(), s->token(), t0));
-  EXPECT_TRUE(s->closed());
+  EXPECT_TRUE(s->channel().closed());
   const auto again = service.session(s->id());
   ASSERT_FALSE(again);
   EXPECT_EQ(again.error().kind, ErrorKind::kNotFound);
