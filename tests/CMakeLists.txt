@@ -24,7 +24,7 @@ add_test(NAME cli.usv_sim COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.sh $
 add_test(NAME cli.usv_server_flags COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/server_flags_test.sh $<TARGET_FILE:usv-server>)
 set_tests_properties(cli.usv_sim cli.usv_server_flags PROPERTIES LABELS unit)
 
-add_executable(server_tests server/http_server_test.cpp server/http_message_test.cpp server/static_files_test.cpp server/pacer_test.cpp server/comparison_test.cpp server/stream_writer_test.cpp server/stream_hub_test.cpp
+add_executable(server_tests server/http_server_test.cpp server/http_message_test.cpp server/static_files_test.cpp server/session_manager_test.cpp server/comparison_test.cpp server/stream_writer_test.cpp server/stream_hub_test.cpp
                             server/experiment_test.cpp server/service_test.cpp server/units_test.cpp)
 target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB GTest::gtest_main usv_options)
 # The experiment test replays what a session recorded with usv-sim itself.

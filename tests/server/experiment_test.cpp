@@ -44,7 +44,10 @@ TEST(ExperimentTest, ALiveSessionsTimelineReplaysInUsvSimBitForBit) {
   const std::string base = "/api/sessions/" + c.id;
   SseReader reader(s, base + "/stream?rate=30&samples_per_s=2000");
   ASSERT_TRUE(reader.wait_for([](const json& e) { return !e["samples"]["k"].empty(); }, 3000ms));
-  // Changes at uneven moments, of every kind the timeline records.
+  // Changes at uneven moments of the wall clock, of every kind the timeline
+  // records: that a live run, paced for real and streamed over a socket,
+  // records what it did is what this tests (the sleeps place the changes at
+  // samples nobody chose; units_test.cpp replays a session stepped by hand).
   std::this_thread::sleep_for(137ms);
   send(s, "PATCH", base + "/params", c.token, R"({"c1": 2.2})");
   std::this_thread::sleep_for(61ms);

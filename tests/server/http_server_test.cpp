@@ -112,7 +112,7 @@ TEST(HttpServerTest, SessionRunsInRealTime) {
   TestServer s;
   const Created c = create_session(s);
   const double t0 = get_json(s, "/api/sessions/" + c.id)["t"];
-  std::this_thread::sleep_for(500ms);
+  std::this_thread::sleep_for(500ms);  // wall-clock pacing is what this tests
   const json d = get_json(s, "/api/sessions/" + c.id);
   const double advanced = d["t"].get<double>() - t0;
   EXPECT_NEAR(advanced, 0.5, 0.15);
@@ -199,7 +199,7 @@ TEST(HttpServerTest, ChangesNeedTheSessionsToken) {
 TEST(HttpServerTest, PatchAppliesLiveKeysNowAndOnResetKeysOnReset) {
   TestServer s;
   const Created a = create_session(s);
-  std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(eventually([&] { return get_json(s, "/api/sessions/" + a.id)["t"].get<double>() > 0.05; }));
   auto c = s.client();
   auto r = c.Patch("/api/sessions/" + a.id + "/params", bearer(a.token), R"({"chi": 0.05, "dt": 0.002})",
                    "application/json");
@@ -289,19 +289,19 @@ TEST(HttpServerTest, ControlPausesResumesStepsResetsAndScalesTime) {
     auto r = c.Post(ctl, bearer(a.token), body, "application/json");
     return r ? std::make_pair(r->status, json::parse(r->body, nullptr, false)) : std::make_pair(0, json());
   };
-  std::this_thread::sleep_for(100ms);
+  ASSERT_TRUE(eventually([&] { return get_json(s, "/api/sessions/" + a.id)["t"].get<double>() > 0.05; }));
   auto [st, paused] = post(R"({"action": "pause"})");
   ASSERT_EQ(st, 200);
   EXPECT_EQ(paused["status"], "paused");
   const double t_paused = paused["t"];
-  std::this_thread::sleep_for(200ms);
+  std::this_thread::sleep_for(200ms);  // the wall clock goes on; a paused run must not
   EXPECT_EQ(get_json(s, "/api/sessions/" + a.id)["t"], t_paused);
   auto [st2, stepped] = post(R"({"action": "step"})");
   EXPECT_NEAR(stepped["t"].get<double>() - t_paused, 0.001, 1e-12);
   auto [st3, resumed] = post(R"({"action": "resume", "time_scale": 5})");
   EXPECT_EQ(resumed["status"], "running");
   const double t_resumed = resumed["t"];
-  std::this_thread::sleep_for(400ms);
+  std::this_thread::sleep_for(400ms);  // wall-clock pacing at 5x is what this tests
   const double fast = get_json(s, "/api/sessions/" + a.id)["t"].get<double>() - t_resumed;
   EXPECT_NEAR(fast, 2.0, 0.5);  // 5x for 0.4 s
   auto [st4, reset] = post(R"({"action": "reset"})");
@@ -326,15 +326,14 @@ TEST(HttpServerTest, DeleteRemovesTheSessionAndEndsItsStream) {
   int status = 0;
   get_json(s, "/api/sessions/" + a.id, &status);
   EXPECT_EQ(status, 404);
-  for (int i = 0; i < 100 && !reader.done(); ++i) std::this_thread::sleep_for(10ms);
-  EXPECT_TRUE(reader.done());
+  EXPECT_TRUE(eventually([&] { return reader.done(); }, 1000ms));
 }
 
 TEST(StreamTest, EventsCarrySamplesMetricsStatusAndParamsVersion) {
   TestServer s;
   const Created a = create_session(s);
   SseReader reader(s, "/api/sessions/" + a.id + "/stream");
-  std::this_thread::sleep_for(1100ms);
+  std::this_thread::sleep_for(1100ms);  // a second of the stream's real rate is what this tests
   reader.close();
   const auto events = reader.events();
   ASSERT_GE(events.size(), 25u);  // ~30 a second
@@ -369,7 +368,7 @@ TEST(StreamTest, ClientCanAskForEverySampleUpToItsCap) {
   TestServer s;
   const Created a = create_session(s, R"({"dt": 0.01, "varsigma": 0.05, "epsilon": 0.05})");
   SseReader reader(s, "/api/sessions/" + a.id + "/stream?rate=20&samples_per_s=500");
-  std::this_thread::sleep_for(800ms);
+  std::this_thread::sleep_for(800ms);  // samples a real second delivers: what this tests
   reader.close();
   long long prev = -1, gaps = 0, rows = 0;
   for (const auto& e : reader.events()) {
@@ -410,15 +409,13 @@ TEST(StreamTest, ParameterChangeReachesTheStreamWithoutRestart) {
   SseReader::Event later;
   ASSERT_TRUE(reader.wait_for(
       [](const json& d) { return d["params_version"] == 2 && d["samples"]["k"].size() > 2; }, 2s, &later));
-  std::this_thread::sleep_for(200ms);
-  const auto events = reader.events();
-  const json& last = events.back().data["samples"];
+  const json& last = later.data["samples"];
   ASSERT_FALSE(last["q_psi"].empty());
   for (const auto& q : last["q_psi"]) {
     const double level = q.get<double>() / 0.1;
     EXPECT_NEAR(level, std::round(level), 1e-9);
   }
-  EXPECT_GT(events.back().data["t"].get<double>(), 0.3);
+  EXPECT_GT(later.data["t"].get<double>(), 0.3);
 }
 
 TEST(StreamTest, DivergenceIsReportedOnceAndTheRunStops) {
@@ -429,7 +426,7 @@ TEST(StreamTest, DivergenceIsReportedOnceAndTheRunStops) {
   ASSERT_TRUE(reader.wait_for([](const json& d) { return d["status"] == "diverged"; }, 5s, &ev));
   EXPECT_NE(ev.data["reason"].get<std::string>().find("unstable"), std::string::npos);
   const double t_div = ev.data["t"];
-  std::this_thread::sleep_for(1200ms);
+  std::this_thread::sleep_for(1200ms);  // what a stopped run says over a real second: what this tests
   int diverged_events = 0;
   for (const auto& e : reader.events()) {
     diverged_events += e.data["status"] == "diverged";
@@ -456,7 +453,7 @@ TEST(StreamTest, PausedSessionSendsHeartbeats) {
                            "application/json");
   ASSERT_TRUE(r);
   SseReader reader(s, "/api/sessions/" + a.id + "/stream");
-  std::this_thread::sleep_for(2300ms);
+  std::this_thread::sleep_for(2300ms);  // heartbeats a second on a real socket: what this tests
   EXPECT_GE(reader.heartbeats(), 2);
   EXPECT_LE(reader.events().size(), 2u);  // the first event only: nothing new to say
 }
@@ -499,6 +496,8 @@ TEST(LimitsTest, IdleSessionsAreReclaimed) {
   const Created a = create_session(s);
   const Created watched = create_session(s);
   SseReader reader(s, "/api/sessions/" + watched.id + "/stream");
+  // The real pacer's reclaim, a second after the idle timeout, with a real
+  // stream holding the other session (SessionManagerTest covers the rule).
   std::this_thread::sleep_for(2600ms);
   int status = 0;
   get_json(s, "/api/sessions/" + a.id, &status);
@@ -520,7 +519,7 @@ TEST(FrameTest, FrameShowsTheSessionsCurrentStateAtTheAskedSize) {
   };
   TestServer s(o);
   const Created a = create_session(s, R"({"chi": 0.01})");
-  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(eventually([&] { return get_json(s, "/api/sessions/" + a.id)["t"].get<double>() > 0.3; }));
   auto r = s.client().Get("/api/sessions/" + a.id + "/frame.png?width=320&height=200");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
@@ -570,8 +569,7 @@ TEST(ShutdownTest, StopWithStreamsOpenIsPrompt) {
   for (auto& r : readers) ASSERT_TRUE(r->wait_for([](const json&) { return true; }, 2s));
   EXPECT_LT(s->stop_and_join(), 500ms);
   for (auto& r : readers) {
-    for (int i = 0; i < 100 && !r->done(); ++i) std::this_thread::sleep_for(10ms);
-    EXPECT_TRUE(r->done());
+    EXPECT_TRUE(eventually([&] { return r->done(); }, 1000ms));
   }
 }
 
@@ -886,7 +884,7 @@ TEST(BatchTest, SweepLimitsAndBadAxesAreRefused) {
   EXPECT_EQ(json::parse(r->body)["status"], "cancelled");
   const long long done = get_json(s, path)["done"];
   EXPECT_LT(done, 400);
-  std::this_thread::sleep_for(300ms);
+  std::this_thread::sleep_for(300ms);  // time for a run that should not happen: nothing to wait on
   EXPECT_EQ(get_json(s, path)["done"], done);  // nothing runs after the cancel
   EXPECT_EQ(get_json(s, path)["status"], "cancelled");
   EXPECT_EQ(s.server().batch().active_jobs(), 0u);

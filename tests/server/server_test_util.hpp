@@ -27,6 +27,18 @@ inline ServerOptions test_options() {
   return o;
 }
 
+// Polls `pred` every 5 ms until it holds (true) or `timeout` passes (false):
+// for a state the server reaches on its own time, without guessing how long.
+template <class Pred>
+bool eventually(Pred pred, std::chrono::milliseconds timeout = std::chrono::milliseconds(3000)) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() >= end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
 class TestServer {
  public:
   explicit TestServer(ServerOptions o = test_options()) {

@@ -54,7 +54,7 @@ TEST(StreamHubTest, FollowersOfOneSessionShareOneEncodingATick) {
   const json before = health(s);
   std::vector<std::unique_ptr<SseReader>> followers;
   for (int i = 0; i < 12; ++i) followers.push_back(std::make_unique<SseReader>(s, "/api/sessions/" + a.id + "/stream"));
-  std::this_thread::sleep_for(2000ms);
+  std::this_thread::sleep_for(2000ms);  // two real seconds of events: the rate is what this tests
   const json after = health(s);
   const auto sent = after["events"]["sent"].get<long long>() - before["events"]["sent"].get<long long>();
   const auto encoded = after["events"]["encoded"].get<long long>() - before["events"]["encoded"].get<long long>();
@@ -94,12 +94,10 @@ TEST(StreamHubTest, AClientThatStopsReadingIsDroppedAndNeverDelaysAnother) {
   ASSERT_TRUE(send_all(fd, "GET /api/sessions/" + slow.id + "/stream?samples_per_s=2000 HTTP/1.1\r\nHost: t\r\n\r\n"));
   SseReader reader(s, "/api/sessions/" + fine.id + "/stream");
   ASSERT_TRUE(reader.wait_for([](const json&) { return true; }, 5s));
-  bool dropped = false;
-  for (int i = 0; i < 150 && !dropped; ++i) {  // at most 15 s
-    std::this_thread::sleep_for(100ms);
+  const bool dropped = eventually([&] {
     const json h = health(s);
-    dropped = h["events"]["dropped_slow"].get<long long>() >= 1 && h["streams"].get<long long>() == 1;
-  }
+    return h["events"]["dropped_slow"].get<long long>() >= 1 && h["streams"].get<long long>() == 1;
+  }, 15000ms);
   EXPECT_TRUE(dropped) << health(s).dump();
   EXPECT_GE(health(s)["events"]["skipped"].get<long long>(), 1);
   // The other stream's events kept their pace throughout.

@@ -1,5 +1,6 @@
-// The pacer's logic driven by hand with an injected clock: no sleeps, no
-// tolerance windows. (http_server_test.cpp keeps the wall-clock end-to-end runs.)
+// The session manager and its sessions, ticked by hand on an injected clock
+// (what the pacer thread does on the wall clock): no sleeps, no tolerance
+// windows. (http_server_test.cpp keeps the wall-clock end-to-end runs.)
 #include <gtest/gtest.h>
 
 #include "io/io.hpp"
@@ -11,7 +12,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-struct PacerTest : ::testing::Test {
+struct SessionManagerTest : ::testing::Test {
   ManagerOptions options() const {
     ManagerOptions o;
     o.max_sessions = 4;
@@ -21,7 +22,7 @@ struct PacerTest : ::testing::Test {
   const Clock::time_point t0 = Clock::time_point() + 1000s;  // any fixed origin
 };
 
-TEST_F(PacerTest, AdvancesToWhereTheClockSaysAtTheTimeScale) {
+TEST_F(SessionManagerTest, AdvancesToWhereTheClockSaysAtTheTimeScale) {
   SessionManager m(options());
   auto s = m.create(Params{}, "", t0);
   m.tick(t0 + 100ms);
@@ -32,7 +33,7 @@ TEST_F(PacerTest, AdvancesToWhereTheClockSaysAtTheTimeScale) {
   EXPECT_EQ(s->view().resyncs, 0);
 }
 
-TEST_F(PacerTest, ResyncsAfterAStallInsteadOfBursting) {
+TEST_F(SessionManagerTest, ResyncsAfterAStallInsteadOfBursting) {
   ManagerOptions o = options();
   o.max_steps_per_tick = 50;
   SessionManager m(o);
@@ -54,7 +55,7 @@ TEST_F(PacerTest, ResyncsAfterAStallInsteadOfBursting) {
   EXPECT_NEAR(v.lag_s, 0.05, 1e-12);
 }
 
-TEST_F(PacerTest, PauseHoldsTheRunAndResumeStartsFromTheResumeTime) {
+TEST_F(SessionManagerTest, PauseHoldsTheRunAndResumeStartsFromTheResumeTime) {
   SessionManager m(options());
   auto s = m.create(Params{}, "", t0);
   m.tick(t0 + 100ms);
@@ -69,7 +70,7 @@ TEST_F(PacerTest, PauseHoldsTheRunAndResumeStartsFromTheResumeTime) {
   EXPECT_EQ(s->view().sample.k, 151);
 }
 
-TEST_F(PacerTest, StreamBatchIsDecimatedEvenlyAndEndsWithTheNewest) {
+TEST_F(SessionManagerTest, StreamBatchIsDecimatedEvenlyAndEndsWithTheNewest) {
   SessionManager m(options());
   auto s = m.create(Params{}, "", t0);
   m.tick(t0 + 100ms);  // samples 0..100
@@ -89,7 +90,7 @@ TEST_F(PacerTest, StreamBatchIsDecimatedEvenlyAndEndsWithTheNewest) {
   EXPECT_TRUE(again.ks.empty());
 }
 
-TEST_F(PacerTest, ASlowCursorIsToldHowManySamplesItMissed) {
+TEST_F(SessionManagerTest, ASlowCursorIsToldHowManySamplesItMissed) {
   SessionManager m(options());
   auto s = m.create(Params{}, "", t0);
   m.tick(t0 + 100ms);
@@ -101,7 +102,7 @@ TEST_F(PacerTest, ASlowCursorIsToldHowManySamplesItMissed) {
   EXPECT_GE(b.ks.front(), first_held);
 }
 
-TEST_F(PacerTest, OnResetKeysWaitForTheResetAndThenApply) {
+TEST_F(SessionManagerTest, OnResetKeysWaitForTheResetAndThenApply) {
   SessionManager m(options());
   auto s = m.create(Params{}, "", t0);
   m.tick(t0 + 100ms);
@@ -130,7 +131,7 @@ TEST_F(PacerTest, OnResetKeysWaitForTheResetAndThenApply) {
   EXPECT_EQ(s->view().params_version, v0 + 2);
 }
 
-TEST_F(PacerTest, ARefusedChangeChangesNothing) {
+TEST_F(SessionManagerTest, ARefusedChangeChangesNothing) {
   SessionManager m(options());
   auto s = m.create(Params{}, "", t0);
   const SessionView before = s->view();
@@ -142,7 +143,7 @@ TEST_F(PacerTest, ARefusedChangeChangesNothing) {
   EXPECT_TRUE(after.requested == before.requested);
 }
 
-TEST_F(PacerTest, IdleSessionsAreReclaimedUnlessAStreamIsOpen) {
+TEST_F(SessionManagerTest, IdleSessionsAreReclaimedUnlessAStreamIsOpen) {
   SessionManager m(options());
   auto idle = m.create(Params{}, "", t0);
   auto watched = m.create(Params{}, "", t0);
@@ -160,7 +161,7 @@ TEST_F(PacerTest, IdleSessionsAreReclaimedUnlessAStreamIsOpen) {
   EXPECT_EQ(m.size(), 0u);
 }
 
-TEST_F(PacerTest, BeyondMaxSessionsCreateAnswersNothing) {
+TEST_F(SessionManagerTest, BeyondMaxSessionsCreateAnswersNothing) {
   SessionManager m(options());
   for (int i = 0; i < 4; ++i) ASSERT_NE(m.create(Params{}, "", t0), nullptr);
   EXPECT_EQ(m.create(Params{}, "", t0), nullptr);
