@@ -2,8 +2,7 @@
 // trade-off map (POST /api/sweeps, progress over SSE). Both run on the server
 // beside the live session and leave it alone until a point is clicked.
 import { downloadText, downloadUrl } from './download.js';
-
-const $ = (id) => document.getElementById(id);
+import { $ } from './store.js';
 
 // ---- reproduce the paper ----
 

@@ -1,0 +1,86 @@
+// The page's one store: every field the panels share, declared here, and the
+// one function that applies a session's answer (a created session, a detail,
+// a change's answer) and the one that hands a stream event to the panels.
+// Panels subscribe; none of them writes another's fields.
+export const $ = (id) => document.getElementById(id);
+
+export const state = {
+  // From /api/schema, once.
+  schema: null,      // parameter rows by key
+  order: [],         // parameter rows in table order
+  ship: null,        // the picture and its settings
+  streamCaps: null,  // the stream's rate and size limits
+  paperParams: null, // the paper's setting
+  cmpRows: [],       // the comparison table's rows, from the schema's metric table
+  // The session shown.
+  id: null,
+  token: null,       // null when following: read-only
+  follow: false,
+  params: null,      // in force
+  sensitivity: null, // how much τ moves a level of Q(ψ) and Q(r)
+  paramsVersion: 0,
+  timeScale: 1,
+  status: 'connecting',
+  metrics: null,
+  note: null,        // the latest note reached
+  comparison: null,  // the comparison lane's state, or null
+  cmpMetrics: null,
+  // Its samples and how they are drawn.
+  buffer: null,      // made from the schema's streamed columns
+  latest: null,      // newest sample (columns of one row)
+  plots: null,
+  fixedScene: null,  // a scene shown instead of the live one (test hook)
+  showScene: null,   // showScene(scene): shows it instead of the live one, null: live again (test hook)
+  lastScene: null,   // what the ship canvas shows
+  dirty: false,
+  frozen: false,
+  windowSeconds: 30,
+  es: null,
+  history: [],       // [wall ms, sim t, messages...] for per-second rates
+  stats: { busyMs: 0, frames: 0, events: 0, since: performance.now() },
+  // The batch views' (web/batch.js).
+  paper: null,       // "Reproduce the paper": its runs and plots
+  sweep: null,       // the trade-off map: its job and points
+};
+Object.seal(state);  // a field not declared above is a mistake
+window.__usv = state;  // for the browser tests and the curious
+
+export async function api(method, path, body) {
+  const headers = { 'Content-Type': 'application/json' };
+  if (state.token && method !== 'GET') headers.Authorization = `Bearer ${state.token}`;
+  const res = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+  const text = await res.text();
+  let json = null;
+  try { json = text ? JSON.parse(text) : null; } catch { json = null; }
+  return { ok: res.ok, status: res.status, json };
+}
+
+export function banner(text) {
+  const b = $('banner');
+  b.hidden = !text;
+  b.textContent = text || '';
+}
+
+const answerListeners = [];
+const eventListeners = [];
+// fn(answer) after every session answer; fn(event) after every stream event.
+export const onAnswer = (fn) => answerListeners.push(fn);
+export const onStreamEvent = (fn) => eventListeners.push(fn);
+
+// A session's state as the server answered it (GET, POST, PATCH, PUT,
+// control): its fields into the store, then every panel that shows them.
+export function applyAnswer(a) {
+  state.params = a.params;
+  state.sensitivity = a.sensitivity;
+  state.paramsVersion = a.params_version;
+  state.timeScale = a.time_scale;
+  state.status = a.status;
+  if (a.metrics) state.metrics = a.metrics;
+  for (const fn of answerListeners) fn(a);
+}
+
+export function applyStreamEvent(ev) {
+  state.metrics = ev.metrics;
+  state.status = ev.status;
+  for (const fn of eventListeners) fn(ev);
+}
