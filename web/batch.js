@@ -3,6 +3,7 @@
 // beside the live session and leave it alone until a point is clicked.
 import { downloadText, downloadUrl } from './download.js';
 import { $ } from './store.js';
+import { color } from './colors.js';
 
 // ---- reproduce the paper ----
 
@@ -15,12 +16,12 @@ const CASES = [
   ['c', '(c) only the input Q(τ) at 0.002', { chi_psi: 0, chi_r: 0, chi_tau: 0.002 }],
   ['d', '(d) only the states Q(ψ), Q(r) at 0.002', { chi_psi: 0.002, chi_r: 0.002, chi_tau: 0 }],
 ];
-// Colours that read on the dark page and on paper alike.
+// Colours (web/style.css's variables) that read on the dark page and on paper alike.
 const PAPER_PLOTS = {
-  heading: [['psi', '#3b8fe8', 'ψ'], ['psi_d', '#1f9d55', 'ψd']],
-  error: [['heading_error', '#e07b00', 'ψ − ψd']],
-  eso: [['sigma_hat', '#3b8fe8', 'σ̂'], ['f', '#d04040', 'f']],
-  rudder: [['tau', '#8a96a8', 'τ'], ['q_tau', '#e07b00', 'Q(τ)']],
+  heading: [['psi', 'paper-blue', 'ψ'], ['psi_d', 'paper-green', 'ψd']],
+  error: [['heading_error', 'paper-orange', 'ψ − ψd']],
+  eso: [['sigma_hat', 'paper-blue', 'σ̂'], ['f', 'paper-red', 'f']],
+  rudder: [['tau', 'paper-grey', 'τ'], ['q_tau', 'paper-orange', 'Q(τ)']],
 };
 const PAPER_COLUMNS = [...new Set(Object.values(PAPER_PLOTS).flat().map(([c]) => c))];
 const fmt = (v) => (Number.isInteger(v) ? v.toLocaleString('en') : Number(v.toPrecision(4)).toString());
@@ -42,8 +43,8 @@ export function initBatchViews(ctx) {
       }
       paper.charts[name] = new uPlot({
         width: Math.max(300, el.clientWidth), height: 220, scales: { x: { time: false } },
-        axes: [{ stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, label: 't [s]' }, { stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, size: 60 }],
-        series: [{ label: 't' }, ...series.map(([, stroke, label]) => ({ label, stroke, width: 1, points: { show: false } }))],
+        axes: [{ stroke: color('muted'), grid: { stroke: color('grid') }, label: 't [s]' }, { stroke: color('muted'), grid: { stroke: color('grid') }, size: 60 }],
+        series: [{ label: 't' }, ...series.map(([, hue, label]) => ({ label, stroke: color(hue), width: 1, points: { show: false } }))],
         cursor: { drag: { x: false, y: false } },
       }, data, el);
     }
@@ -93,7 +94,7 @@ export function initBatchViews(ctx) {
     c.width = src.width;
     c.height = src.height;
     const g = c.getContext('2d');
-    g.fillStyle = '#0f213a';
+    g.fillStyle = color('plot-bg');
     g.fillRect(0, 0, c.width, c.height);
     g.drawImage(src, 0, 0);
     downloadUrl(`usv-${paper.scenario}-${b.dataset.png}.png`, c.toDataURL('image/png'));
@@ -167,13 +168,13 @@ export function initBatchViews(ctx) {
     sweep.chart = new uPlot({
       width: Math.max(300, el.clientWidth), height: 320,
       scales: { x: { time: false, distr: logx ? 3 : 1 }, y: { distr: logy ? 3 : 1 } },
-      axes: [{ stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, label: $('sw-x').selectedOptions[0].text },
-        { stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, size: 70, label: `${$('sw-y').selectedOptions[0].text} [°]`,
+      axes: [{ stroke: color('muted'), grid: { stroke: color('grid') }, label: $('sw-x').selectedOptions[0].text },
+        { stroke: color('muted'), grid: { stroke: color('grid') }, size: 70, label: `${$('sw-y').selectedOptions[0].text} [°]`,
           values: (u, ticks) => ticks.map((v) => Number(v.toPrecision(3))) }],
       series: [{ label: 'x' },
-        { label: 'runs', stroke: '#5ad7f0', paths: none, points: { show: true, size: 6, fill: '#5ad7f0' } },
-        { label: 'Pareto front', stroke: '#3ddc84', width: 2, spanGaps: true, points: { show: true, size: 8, fill: '#3ddc84' } },
-        { label: 'your setting', stroke: '#ff9a2e', paths: none, points: { show: true, size: 12, fill: '#ff9a2e' } }],
+        { label: 'runs', stroke: color('cyan'), paths: none, points: { show: true, size: 6, fill: color('cyan') } },
+        { label: 'Pareto front', stroke: color('ok'), width: 2, spanGaps: true, points: { show: true, size: 8, fill: color('ok') } },
+        { label: 'your setting', stroke: color('accent'), paths: none, points: { show: true, size: 12, fill: color('accent') } }],
       cursor: { drag: { x: false, y: false } },
     }, data, el);
     sweep.chart.over.addEventListener('click', (e) => {
@@ -195,23 +196,23 @@ export function initBatchViews(ctx) {
     const vals = sweep.rows.filter((r) => r && !cell(r, 'diverged')).map((r) => metric(r, name)).filter((v) => v > 0);
     const lo = Math.min(...vals), hi = Math.max(...vals), log = lo > 0 && hi / lo > 20;
     const scale = (v) => (hi === lo ? 0.5 : log ? Math.log(v / lo) / Math.log(hi / lo) : (v - lo) / (hi - lo));
-    g.fillStyle = '#0f213a';
+    g.fillStyle = color('plot-bg');
     g.fillRect(0, 0, W, H);
     sweep.rows.forEach((row, n) => {
       const i = Math.floor(n / a1.count), j = n % a1.count;
       const x = left + j * cw, y = top + (a0.count - 1 - i) * ch;
       if (!row) return;
       if (cell(row, 'diverged')) {  // diverged: grey with a cross
-        g.fillStyle = '#3a3f47';
+        g.fillStyle = color('plot-none');
         g.fillRect(x, y, cw - 1, ch - 1);
-        g.strokeStyle = '#d04040';
+        g.strokeStyle = color('paper-red');
         g.beginPath(); g.moveTo(x + 3, y + 3); g.lineTo(x + cw - 4, y + ch - 4); g.moveTo(x + cw - 4, y + 3); g.lineTo(x + 3, y + ch - 4); g.stroke();
         return;
       }
       g.fillStyle = ramp(Math.min(1, Math.max(0, scale(metric(row, name)))));
       g.fillRect(x, y, cw - 1, ch - 1);
     });
-    g.fillStyle = '#c8d3e0';
+    g.fillStyle = color('plot-label');
     g.font = '12px sans-serif';
     const v0 = (i) => cell(sweep.rows[i * a1.count] || [], a0.key), v1 = (j) => cell(sweep.rows[j] || [], a1.key);
     for (let j = 0; j < a1.count; j += Math.ceil(a1.count / 8)) if (sweep.rows[j]) g.fillText(fmt(v1(j)), left + j * cw, H - bottom + 16);
@@ -219,11 +220,11 @@ export function initBatchViews(ctx) {
     g.fillText(`${a1.key} →`, left, H - 12);
     g.fillText(`↑ ${a0.key}`, 4, H - 12);
     for (let k = 0; k <= 10; k++) { g.fillStyle = ramp(k / 10); g.fillRect(W - right + 20, top + (10 - k) * (H - top - bottom) / 11, 18, (H - top - bottom) / 11); }
-    g.fillStyle = '#c8d3e0';
+    g.fillStyle = color('plot-label');
     if (vals.length) { g.fillText(fmt(hi), W - right + 42, top + 12); g.fillText(fmt(lo), W - right + 42, H - bottom); }
     g.fillText(log ? 'log scale' : 'linear', W - right + 20, H - bottom + 16);
-    g.fillStyle = '#3a3f47'; g.fillRect(W - right + 20, H - bottom + 24, 18, 12);
-    g.fillStyle = '#c8d3e0'; g.fillText('diverged', W - right + 42, H - bottom + 34);
+    g.fillStyle = color('plot-none'); g.fillRect(W - right + 20, H - bottom + 24, 18, 12);
+    g.fillStyle = color('plot-label'); g.fillText('diverged', W - right + 42, H - bottom + 34);
     sweep.cell = { left, top, cw, ch };
   }
   $('sw-heatmap').addEventListener('click', (e) => {

@@ -2,6 +2,8 @@
 // charts. The columns and their legends come from GET /api/schema; `err`
 // (psi - psi_d, and cmp_err for the comparison) is the one column derived
 // here. A sample the comparison has no value for holds NaN.
+import { color } from './colors.js';
+
 export const CMP = 'cmp_';
 const DERIVED = ['err', 'lemma2_bound', 'cmp_err'];
 const SHARED = ['t', 'psi_d', 'r_d'];
@@ -103,18 +105,18 @@ export function envelope(view, cols, buckets) {
   return out;
 }
 
-// Which columns each chart draws, in which colour (shown: false hides a series
-// until its legend entry is clicked).
+// Which columns each chart draws, in which colour (a variable of
+// web/style.css; shown: false hides a series until its legend entry is clicked).
 const PLOTS = [
-  { id: 'plot-heading', series: [['psi', '#e7edf5'], ['psi_d', '#3ddc84'], ['q_psi', '#ff9a2e']] },
-  { id: 'plot-rate', series: [['r', '#e7edf5'], ['r_d', '#3ddc84'], ['q_r', '#ff9a2e']] },
-  { id: 'plot-error', series: [['err', '#ff9a2e']] },
-  { id: 'plot-eso', series: [['sigma_hat', '#5ad7f0'], ['f', '#e7edf5']] },
-  { id: 'plot-rudder', series: [['tau', '#9fb0c6'], ['q_tau', '#ff9a2e'], ['tau_bar', '#3ddc84', false]] },
-  { id: 'plot-terms', series: [['tau_observer', '#5ad7f0'], ['tau_filter', '#ff9a2e'], ['tau_damping', '#3ddc84']] },
+  { id: 'plot-heading', series: [['psi', 'fg'], ['psi_d', 'ok'], ['q_psi', 'accent']] },
+  { id: 'plot-rate', series: [['r', 'fg'], ['r_d', 'ok'], ['q_r', 'accent']] },
+  { id: 'plot-error', series: [['err', 'accent']] },
+  { id: 'plot-eso', series: [['sigma_hat', 'cyan'], ['f', 'fg']] },
+  { id: 'plot-rudder', series: [['tau', 'muted'], ['q_tau', 'accent'], ['tau_bar', 'ok', false]] },
+  { id: 'plot-terms', series: [['tau_observer', 'cyan'], ['tau_filter', 'accent'], ['tau_damping', 'ok']] },
   // The lemmas hold after the transient: these two draw from the settling time on.
-  { id: 'plot-lemma2', settled: true, series: [['eso_error_norm', '#5ad7f0'], ['lemma2_bound', '#3ddc84']] },
-  { id: 'plot-lemma3', settled: true, series: [['tau_gap', '#ff9a2e'], ['tau_gap_bound', '#3ddc84'], ['xbar2_gap', '#e7edf5'], ['xbar2_gap_bound', '#9fb0c6']] },
+  { id: 'plot-lemma2', settled: true, series: [['eso_error_norm', 'cyan'], ['lemma2_bound', 'ok']] },
+  { id: 'plot-lemma3', settled: true, series: [['tau_gap', 'accent'], ['tau_gap_bound', 'ok'], ['xbar2_gap', 'fg'], ['xbar2_gap_bound', 'muted']] },
 ];
 const DERIVED_LABELS = { err: 'ψ − ψd', lemma2_bound: 'bound (33)' };
 // The comparison's series: the same colour, lighter (half opaque). Dashed
@@ -157,19 +159,19 @@ export class Plots {
     const old = this.charts || [];
     this.charts = PLOTS.map((p, index) => {
       const el = document.getElementById(p.id);
-      const main = p.series.map(([name, stroke, show]) => ({ name, stroke, show: show !== false, label: label(name) }));
+      const main = p.series.map(([name, hue, show]) => ({ name, stroke: color(hue), show: show !== false, label: label(name) }));
       // The desired heading is the main loop's unless the comparison has its own scenario.
       const own = (name) => name !== 'lemma2_bound' && (this.cmpDesired || !SHARED.includes(name));
-      const cmp = !this.comparison ? [] : p.series.filter(([name]) => own(name)).map(([name, stroke, show]) => ({
-        name: CMP + name, stroke: lighter(stroke), show: show !== false && this.showComparison, label: `${label(name)} cmp`, cmp: true }));
+      const cmp = !this.comparison ? [] : p.series.filter(([name]) => own(name)).map(([name, hue, show]) => ({
+        name: CMP + name, stroke: lighter(color(hue)), show: show !== false && this.showComparison, label: `${label(name)} cmp`, cmp: true }));
       const all = [...main, ...cmp];
       const opts = {
         width: Math.max(300, el.clientWidth),
         height: 200,
         scales: { x: { time: false } },
         axes: [
-          { stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, label: 't [s]' },
-          { stroke: '#9fb0c6', grid: { stroke: '#2b3d5e' }, size: 60 },
+          { stroke: color('muted'), grid: { stroke: color('grid') }, label: 't [s]' },
+          { stroke: color('muted'), grid: { stroke: color('grid') }, size: 60 },
         ],
         series: [{ label: 't', value: (u, v) => (v == null ? '–' : v.toFixed(3)) },
           ...all.map((s) => ({ label: s.label, stroke: s.stroke, width: 1, show: s.show, points: { show: false },
