@@ -64,10 +64,6 @@ Outcome<SubmittedJob> BatchRunner::submit(std::vector<Params> runs, std::vector<
                                  std::optional<Overrides> comparison, std::vector<std::string> columns,
                                  nlohmann::json axes, const std::string& client) {
   const long long total = static_cast<long long>(runs.size());
-  if (total > options_.max_runs_per_job) {
-    return Error::invalid("A sweep may hold at most " + std::to_string(options_.max_runs_per_job) +
-                          " runs; this one has " + std::to_string(total) + ".");
-  }
   std::lock_guard lock(m_);
   if (stopping_) return Error::of(ErrorKind::kBusy, "The server is stopping.");
   drop_old_locked(SteadyClock::now());

@@ -65,8 +65,9 @@ class BatchRunner {
   BatchRunner& operator=(const BatchRunner&) = delete;
 
   // A job of `runs` (their swept values beside each, for the rows); refused
-  // beyond the client's jobs (a client limit), the server's (busy), or the
-  // runs a job may hold (invalid).
+  // beyond the client's jobs (a client limit) or the server's (busy).
+  // Precondition: at most max_runs_per_job runs (the request's rule,
+  // checked once, in server/requests.cpp).
   Outcome<SubmittedJob> submit(std::vector<Params> runs, std::vector<std::vector<double>> values,
                       std::optional<Overrides> comparison, std::vector<std::string> columns, nlohmann::json axes,
                       const std::string& client);

@@ -97,6 +97,7 @@ function wireButtons() {
 function enterFollowMode(id) {
   state.follow = true;
   state.id = id;
+  $('session-id').textContent = id;
   const b = $('follow-banner');
   b.hidden = false;
   b.textContent = `Following session ${id} read-only: you see its run live but cannot change it.`;

@@ -2,7 +2,7 @@
 // events into the sample buffer and the panels, its controls (pause, step,
 // reset, speed), and a reconnection that starts again with the same setup
 // when the server lost it.
-import { state, api, applyAnswer, applyStreamEvent, banner } from './store.js';
+import { $, state, api, applyAnswer, applyStreamEvent, banner } from './store.js';
 import { nonDefaultParams } from './controls.js';
 
 const KEEP_SECONDS = 60;
@@ -11,6 +11,7 @@ const KEEP_SECONDS = 60;
 // the page's session.
 export function adoptSession(a) {
   state.id = a.id;
+  $('session-id').textContent = a.id;
   state.token = a.token;
   state.buffer.clear();
   applyAnswer(a);

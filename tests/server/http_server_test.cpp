@@ -409,13 +409,20 @@ TEST(StreamTest, ParameterChangeReachesTheStreamWithoutRestart) {
   SseReader::Event later;
   ASSERT_TRUE(reader.wait_for(
       [](const json& d) { return d["params_version"] == 2 && d["samples"]["k"].size() > 2; }, 2s, &later));
-  const json& last = later.data["samples"];
+  // That event may still carry rows from before the change; every row after
+  // it was made after the change.
+  const long long later_k = later.data["samples"]["k"].back();
+  SseReader::Event after;
+  ASSERT_TRUE(reader.wait_for([later_k](const json& d) {
+    return !d["samples"]["k"].empty() && d["samples"]["k"].front().get<long long>() > later_k;
+  }, 2s, &after));
+  const json& last = after.data["samples"];
   ASSERT_FALSE(last["q_psi"].empty());
   for (const auto& q : last["q_psi"]) {
     const double level = q.get<double>() / 0.1;
     EXPECT_NEAR(level, std::round(level), 1e-9);
   }
-  EXPECT_GT(later.data["t"].get<double>(), 0.3);
+  EXPECT_GT(after.data["t"].get<double>(), 0.3);
 }
 
 TEST(StreamTest, DivergenceIsReportedOnceAndTheRunStops) {

@@ -54,7 +54,8 @@ async function openPage(url, viewport = { width: 1280, height: 720 }) {
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
   page.on('pageerror', (e) => errors.push(String(e)));
   await page.goto(url);
-  await page.waitForFunction(() => window.__usv && window.__usv.id && window.__usv.params);
+  await page.waitForFunction(() => document.querySelector('[data-testid=session-id]').textContent &&
+    document.getElementById('sim-time').textContent !== '' && document.getElementById('param-chi').value !== '');
   return { page, errors };
 }
 
@@ -65,6 +66,14 @@ async function downloaded(page, selector) {
 }
 
 const simTime = async (page) => Number(await page.textContent('#sim-time'));
+// What the page shows, read as a user would (its elements, their test ids):
+// the session's id, and the values the page's link carries (the parameters
+// in force that differ from their defaults, and the comparison).
+const sessionId = (page) => page.textContent('[data-testid=session-id]');
+const linked = (page) => Object.fromEntries(new URL(page.url()).searchParams);
+// Waits until the page's link says `key` is `value` (a parameter's text as the link writes it).
+const linkSays = (page, key, value, timeout = 5000) =>
+  page.waitForFunction(([k, v]) => new URL(location.href).searchParams.get(k) === v, [key, String(value)], { timeout });
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const getSession = async (id) => (await fetch(`${base}/api/sessions/${id}`)).json();
 
@@ -116,10 +125,10 @@ describe('dashboard', () => {
 
   it('changing param-chi reaches the server and changes what the stream carries', async () => {
     const { page } = await openPage(`${base}/`);
-    const id = await page.evaluate(() => window.__usv.id);
+    const id = await sessionId(page);
     await page.fill('#param-chi', '0.05');
     await page.press('#param-chi', 'Enter');
-    await page.waitForFunction(() => window.__usv.params.chi === 0.05);
+    await linkSays(page, 'chi', 0.05);
     assert.equal((await getSession(id)).params.chi, 0.05);
     await sleep(800);
     // The newest streamed Q(psi) values lie on the new 0.05 grid.
@@ -135,17 +144,17 @@ describe('dashboard', () => {
 
   it('chi moves all three channels; a channel moved on its own is shown unlinked', async () => {
     const { page, errors } = await openPage(`${base}/`);
-    const id = await page.evaluate(() => window.__usv.id);
+    const id = await sessionId(page);
     await page.fill('#param-chi', '0.01');
     await page.press('#param-chi', 'Enter');
-    await page.waitForFunction(() => window.__usv.params.chi === 0.01);
+    await linkSays(page, 'chi', 0.01);
     let p = (await getSession(id)).params;
     assert.deepEqual([p.chi_psi, p.chi_r, p.chi_tau], [0.01, 0.01, 0.01]);
     await page.click('#group-channels-box summary');
     assert.match(await page.textContent('#link-chi_tau'), /follows chi/);
     await page.fill('#param-chi_tau', '0');
     await page.press('#param-chi_tau', 'Enter');
-    await page.waitForFunction(() => window.__usv.params.chi_tau === 0);
+    await linkSays(page, 'chi_tau', 0);
     p = (await getSession(id)).params;
     assert.deepEqual([p.chi_psi, p.chi_r, p.chi_tau], [0.01, 0.01, 0]);
     assert.match(await page.textContent('#link-chi_tau'), /unlinked/);
@@ -156,7 +165,7 @@ describe('dashboard', () => {
     assert.match(await page.textContent('#sens-psi'), /^[0-9.e-]+$/);
     // A preset of the count claim: only the input quantized.
     await page.selectOption('#preset', 'count-c');
-    await page.waitForFunction(() => window.__usv.params.chi_psi === 0 && window.__usv.params.chi_tau === 0.002);
+    await page.waitForFunction(() => { const q = new URL(location.href).searchParams; return q.get('chi_psi') === '0' && !q.has('chi_tau'); });  // chi_tau at its default, 0.002
     p = (await getSession(id)).params;
     assert.deepEqual([p.chi_psi, p.chi_r, p.chi_tau], [0, 0, 0.002]);
     assert.deepEqual(errors, []);
@@ -167,7 +176,7 @@ describe('dashboard', () => {
     const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 2600 });
     await page.selectOption('#time-scale', '10');
     await page.click('#lemmas-title');
-    await page.waitForFunction(() => window.__usv.buffer.lastT() > 14, null, { timeout: 15000 });
+    await page.waitForFunction(() => Number(document.getElementById('sim-time').textContent) > 14, null, { timeout: 15000 });
     await page.waitForFunction(() => /holds|exceeded/.test(document.getElementById('badge-lemma3').textContent));
     assert.match(await page.textContent('#badge-lemma3'), /\(42\): holds/);
     assert.match(await page.textContent('#badge-xbar2'), /\(36\): holds/);
@@ -180,7 +189,7 @@ describe('dashboard', () => {
 
   it('an out-of-range value shows the server error and changes nothing', async () => {
     const { page } = await openPage(`${base}/`);
-    const id = await page.evaluate(() => window.__usv.id);
+    const id = await sessionId(page);
     const before = (await getSession(id)).params_version;
     await page.fill('#param-chi', '5');
     await page.press('#param-chi', 'Enter');
@@ -215,7 +224,7 @@ describe('dashboard', () => {
 
   it('follow mode shows another session read-only and cannot change it', async () => {
     const { page: owner } = await openPage(`${base}/`);
-    const id = await owner.evaluate(() => window.__usv.id);
+    const id = await sessionId(owner);
     const { page, errors } = await openPage(`${base}/?session=${id}`);
     assert.ok(await page.isVisible('#follow-banner'));
     assert.match(await page.textContent('#follow-banner'), /read-only/);
@@ -234,7 +243,7 @@ describe('dashboard', () => {
     // The owner's change shows up in the follower.
     await owner.fill('#param-c1', '2.5');
     await owner.press('#param-c1', 'Enter');
-    await page.waitForFunction(() => window.__usv.params && window.__usv.params.c1 === 2.5, null, { timeout: 5000 });
+    await page.waitForFunction(() => document.getElementById('param-c1').value === '2.5', null, { timeout: 5000 });  // a follower's fields show the values in force
     await page.close();
     await owner.close();
   });
@@ -284,7 +293,7 @@ describe('dashboard', () => {
     assert.equal(visible, 6, 'every open plot is on the screen (the lemmas stay folded)');
     // The same with a comparison over the whole window: every plot then draws its series too.
     await page.click('#cmp-unquantized');
-    await page.waitForFunction(() => window.__usv.comparison);
+    await page.waitForSelector('#cmp-table:not([hidden])');
     const tSet = await page.evaluate(() => window.__usv.buffer.lastT());
     await page.selectOption('#time-scale', '10');
     await page.waitForFunction((t) => window.__usv.buffer.lastT() > t + 62, tSet, { timeout: 20000 });
@@ -384,7 +393,7 @@ describe('dashboard', () => {
     await page.click('#cmp-unquantized');
     await page.waitForFunction(() => {
       const s = window.__usv;
-      return s.comparison && s.lastScene && s.lastScene.ghost && s.buffer.length;
+      return !document.getElementById('cmp-table').hidden && s.lastScene && s.lastScene.ghost && s.buffer.length;
     }, null, { timeout: 5000 });
     for (const c of await series()) {
       const cmp = c.cols.filter((n) => n.startsWith('cmp_'));
@@ -402,7 +411,7 @@ describe('dashboard', () => {
     assert.equal(ghost.scene.psi, ghost.psi);
     assert.equal(ghost.scene.rudder, ghost.u);
     assert.equal(ghost.q, ghost.psi);
-    assert.deepEqual((await getSession(await page.evaluate(() => window.__usv.id))).comparison.overrides, { chi: 0 });
+    assert.deepEqual((await getSession(await sessionId(page))).comparison.overrides, { chi: 0 });
 
     // The table, read in the same task as the stream event that wrote it.
     const read = await page.evaluate(() => new Promise((resolve) => {
@@ -435,11 +444,14 @@ describe('dashboard', () => {
 
     // Swap: the unquantized ship becomes the main one.
     await page.click('#cmp-swap');
-    await page.waitForFunction(() => window.__usv.params.chi_psi === 0 && window.__usv.comparison.overrides.chi_psi === 0.002);
+    await page.waitForFunction(() => {
+      const q = new URL(location.href).searchParams;
+      return q.get('chi_psi') === '0' && q.has('compare') && JSON.parse(q.get('compare')).chi_psi === 0.002;
+    });
     assert.equal(await page.inputValue('#param-chi'), '0');
     // Remove it: the series and the table go.
     await page.click('#cmp-remove');
-    await page.waitForFunction(() => !window.__usv.comparison);
+    await page.waitForSelector('#cmp-table', { state: 'hidden' });
     for (const c of await series()) assert.ok(!c.cols.some((n) => n.startsWith('cmp_')));
     assert.ok(await page.isHidden('#cmp-table'));
     await page.screenshot({ path: path.join(artifacts, 'dashboard-comparison.png'), fullPage: true });
@@ -450,11 +462,11 @@ describe('dashboard', () => {
   it('a follower sees the comparison read-only', async () => {
     const { page: owner } = await openPage(`${base}/`);
     await owner.click('#cmp-half');
-    await owner.waitForFunction(() => window.__usv.comparison);
-    const id = await owner.evaluate(() => window.__usv.id);
+    await owner.waitForSelector('#cmp-table:not([hidden])');
+    const id = await sessionId(owner);
     const { page, errors } = await openPage(`${base}/?session=${id}`);
-    await page.waitForFunction(() => window.__usv.comparison && window.__usv.lastScene && window.__usv.lastScene.ghost, null, { timeout: 5000 });
-    assert.deepEqual(await page.evaluate(() => window.__usv.comparison.overrides), { chi_psi: 0.001, chi_r: 0.001, chi_tau: 0.001 });
+    await page.waitForFunction(() => window.__usv.lastScene && window.__usv.lastScene.ghost, null, { timeout: 5000 });
+    assert.match(await page.textContent('#cmp-status'), /where chi_psi = 0\.001, chi_r = 0\.001, chi_tau = 0\.001\./);
     for (const sel of ['#cmp-unquantized', '#cmp-half', '#cmp-swap', '#cmp-remove', '#cmp-epsilon-value']) {
       assert.ok(await page.isDisabled(sel), `${sel} is disabled`);
     }
@@ -522,15 +534,18 @@ describe('dashboard', () => {
     const target = await at(5);
     await page.mouse.move(target.x, target.y);
     await page.mouse.click(target.x, target.y);
-    await page.waitForFunction((chi) => window.__usv.params.chi === chi, target.chi, { timeout: 5000 });
-    assert.equal((await getSession(await page.evaluate(() => window.__usv.id))).params.chi, target.chi);
+    await linkSays(page, 'chi', target.chi);
+    assert.equal((await getSession(await sessionId(page))).params.chi, target.chi);
     const other = await at(2);
     await page.mouse.move(other.x, other.y);
     await page.keyboard.down('Shift');
     await page.mouse.click(other.x, other.y);
     await page.keyboard.up('Shift');
-    await page.waitForFunction((chi) => window.__usv.comparison && window.__usv.comparison.overrides.chi === chi, other.chi, { timeout: 5000 });
-    assert.equal(await page.evaluate(() => window.__usv.params.chi), target.chi, 'the live run keeps its setting');
+    await page.waitForFunction((chi) => {
+      const q = new URL(location.href).searchParams;
+      return q.has('compare') && JSON.parse(q.get('compare')).chi === chi;
+    }, other.chi, { timeout: 5000 });
+    assert.equal(linked(page).chi, String(target.chi), 'the live run keeps its setting');
     await page.screenshot({ path: path.join(artifacts, 'dashboard-tradeoff.png'), fullPage: true });
     assert.deepEqual(errors, []);
     await page.close();
@@ -560,38 +575,39 @@ describe('dashboard', () => {
     const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 1400 });
     await page.fill('#param-c1', '2.5');
     await page.press('#param-c1', 'Enter');
-    await page.waitForFunction(() => window.__usv.params.c1 === 2.5);
+    await linkSays(page, 'c1', 2.5);
     const x = JSON.parse(await downloaded(page, '#btn-download-experiment'));
     assert.equal(x.version, 1);
     assert.ok(x.events.some((e) => e.params && e.params.c1 === 2.5), 'the change is on the timeline');
     assert.ok(x.end_k > 0);
 
     // A bad file is refused, naming the event, and the page keeps its run.
-    const id0 = await page.evaluate(() => window.__usv.id);
+    const id0 = await sessionId(page);
     const dir = mkdtempSync(path.join(os.tmpdir(), 'usv-exp-'));
     const bad = path.join(dir, 'bad.json');
     writeFileSync(bad, JSON.stringify({ version: 1, events: [{ k: 10, params: { c1: 2 } }, { k: 5, params: { c1: 3 } }] }));
     await page.setInputFiles('#open-experiment', bad);
     await page.waitForFunction(() => /refused/.test(document.getElementById('experiment-status').textContent));
     assert.match(await page.textContent('#experiment-status'), /events\[1\]/);
-    assert.equal(await page.evaluate(() => window.__usv.id), id0);
+    assert.equal(await sessionId(page), id0);
 
     // A good one replays: its note shows, it pauses where the note says, Continue resumes.
     const good = path.join(dir, 'good.json');
     writeFileSync(good, JSON.stringify({ version: 1, title: 'two notes', params: { chi: 0.01 }, time_scale: 5,
       events: [{ k: 0, note: { title: 'First', text: 'watch' } }, { k: 1500, note: { title: 'Stop', text: 'look', pause: true } }] }));
     await page.setInputFiles('#open-experiment', good);
-    await page.waitForFunction((old) => window.__usv.id !== old && window.__usv.params.chi === 0.01, id0);
-    await page.waitForFunction(() => document.getElementById('note-title').textContent === 'Stop' && window.__usv.status === 'paused',
+    await page.waitForFunction((old) => document.querySelector('[data-testid=session-id]').textContent !== old &&
+      new URL(location.href).searchParams.get('chi') === '0.01', id0);
+    await page.waitForFunction(() => document.getElementById('note-title').textContent === 'Stop' && document.getElementById('status').textContent === 'paused',
       null, { timeout: 10000 });
     assert.ok(await page.isVisible('#note-continue'));
-    const id1 = await page.evaluate(() => window.__usv.id);
+    const id1 = await sessionId(page);
     // The follower sees the same note at the same moment.
     const { page: follower } = await openPage(`${base}/?session=${id1}`);
     await follower.waitForFunction(() => document.getElementById('note-title').textContent === 'Stop');
     assert.ok(await follower.isHidden('#note-continue'), 'followers cannot resume');
     await page.click('#note-continue');
-    await page.waitForFunction(() => window.__usv.status === 'running');
+    await page.waitForFunction(() => document.getElementById('status').textContent === 'running');
     assert.equal((await getSession(id0)).error !== undefined, true, 'the page\'s old session was ended');
 
     // The lessons are listed, and one plays.
@@ -653,7 +669,7 @@ describe('dashboard', () => {
     };
     const { page } = await openPage(`${base}/`, { width: 1280, height: 2600 });
     await audit(page, 'every panel');
-    const id = await page.evaluate(() => window.__usv.id);
+    const id = await sessionId(page);
     const { page: follower } = await openPage(`${base}/?session=${id}`, { width: 1280, height: 2600 });
     await audit(follower, 'follower');
     const { page: phone } = await openPage(`${base}/`, { width: 390, height: 844 });
@@ -663,12 +679,15 @@ describe('dashboard', () => {
 
   it('reconnects by itself after a server restart and says so meanwhile', async () => {
     const { page } = await openPage(`${base}/`);
-    const oldId = await page.evaluate(() => window.__usv.id);
+    const oldId = await sessionId(page);
     await stopServer(server);
     await page.waitForFunction(() => !document.getElementById('banner').hidden &&
       /reconnecting/.test(document.getElementById('banner').textContent), null, { timeout: 5000 });
     ({ child: server } = await startServer(port));
-    await page.waitForFunction((old) => window.__usv.id && window.__usv.id !== old, oldId, { timeout: 10000 });
+    await page.waitForFunction((old) => {
+      const id = document.querySelector('[data-testid=session-id]').textContent;
+      return id && id !== old;
+    }, oldId, { timeout: 10000 });
     await page.waitForFunction(() => document.getElementById('banner').hidden, null, { timeout: 5000 });
     const t1 = await simTime(page);
     await sleep(800);
