@@ -25,7 +25,9 @@ using Clock = std::chrono::steady_clock;
 constexpr std::size_t kReadChunk = 16 * 1024;
 
 // One connection. While it is armed in epoll only the loop thread touches
-// it; while a worker has it (`busy`), only that worker does.
+// it; while a worker has it (`busy`), only that worker does, and hands it
+// back through the transport's lock (`returned`, `finished`, `released`):
+// the loop thread alone arms, closes and frees it.
 struct Conn {
   int fd = -1;
   std::string in;  // bytes received and not yet parsed
@@ -35,7 +37,7 @@ struct Conn {
   bool sent_continue = false;  // "100 Continue" went out for the request being read
   Clock::time_point started{};   // the first byte of the request being read came
   Clock::time_point deadline{};  // closed then unless a request is whole
-  std::atomic<bool> busy{false};
+  bool busy = false;  // the loop thread's own: a worker has it
 };
 
 // Sends all of `data` on a non-blocking socket within `timeout`.
@@ -103,11 +105,16 @@ struct Transport::Impl {
   std::atomic<bool> stopping{false};
   std::unordered_set<Conn*> conns;  // the loop thread's
 
-  std::mutex m;  // guards jobs, finished, released
+  std::mutex m;  // guards jobs, finished, released, returned
   std::condition_variable job_ready;
   std::deque<Job> jobs;
   std::vector<Conn*> finished;  // to close (the loop thread closes and frees)
   std::vector<Conn*> released;  // handed over: to free without closing
+  // Given back by a worker, with the time its next request may take: armed
+  // again by the loop thread, which alone arms and closes the connections
+  // it keeps (a worker's epoll_ctl raced with the loop's close of the same
+  // descriptor: ThreadSanitizer, g++ 14).
+  std::vector<std::pair<Conn*, std::chrono::milliseconds>> returned;
   std::vector<std::thread> workers;
 
   // --- the loop thread ---
@@ -137,7 +144,7 @@ void Transport::Impl::rearm(Conn* c, std::chrono::milliseconds within) {
   epoll_event ev{};
   ev.events = EPOLLIN | EPOLLONESHOT;
   ev.data.ptr = c;
-  c->busy.store(false);
+  c->busy = false;
   ::epoll_ctl(epoll_fd, EPOLL_CTL_MOD, c->fd, &ev);
 }
 
@@ -149,11 +156,14 @@ void Transport::Impl::close_conn(Conn* c) {
 
 void Transport::Impl::take_finished() {
   std::vector<Conn*> done, gone;
+  std::vector<std::pair<Conn*, std::chrono::milliseconds>> back;
   {
     std::lock_guard lock(m);
     done.swap(finished);
     gone.swap(released);
+    back.swap(returned);
   }
+  for (auto [c, within] : back) rearm(c, within);
   for (Conn* c : done) close_conn(c);
   for (Conn* c : gone) {
     conns.erase(c);
@@ -164,7 +174,7 @@ void Transport::Impl::take_finished() {
 void Transport::Impl::close_idle(Clock::time_point now) {
   std::vector<Conn*> late;
   for (Conn* c : conns) {
-    if (!c->busy.load() && now >= c->deadline) late.push_back(c);
+    if (!c->busy && now >= c->deadline) late.push_back(c);
   }
   for (Conn* c : late) {
     if (!c->in.empty()) {  // a request begun and not finished in time
@@ -235,9 +245,7 @@ void Transport::Impl::accept_all() {
 }
 
 void Transport::Impl::on_readable(Conn* c) {
-  // Armed again by a worker (which cleared `busy` before epoll_ctl): this
-  // load orders what the worker wrote before our reads.
-  if (c->busy.load(std::memory_order_acquire)) return;
+  if (c->busy) return;  // a worker holds it
   const std::size_t cap = options.limits.max_head + options.limits.max_body + kReadChunk;
   char buf[kReadChunk];
   if (c->in.empty()) c->started = Clock::now();
@@ -275,7 +283,7 @@ void Transport::Impl::parse_next(Conn* c) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(c->started + options.read_timeout - Clock::now());
     return rearm(c, std::max(left, std::chrono::milliseconds(0)));
   }
-  c->busy.store(true);
+  c->busy = true;
   {
     std::lock_guard lock(m);
     jobs.push_back(std::move(job));
@@ -362,7 +370,11 @@ void Transport::Impl::answer(Job& job) {
 void Transport::Impl::give_back(Conn* c) {
   if (stopping.load()) return finish(c);
   c->started = Clock::now();  // part of the next request may be here already
-  rearm(c, c->in.empty() ? options.keep_alive : options.read_timeout);
+  {
+    std::lock_guard lock(m);
+    returned.emplace_back(c, c->in.empty() ? options.keep_alive : options.read_timeout);
+  }
+  wake();
 }
 
 void Transport::Impl::finish(Conn* c) {
