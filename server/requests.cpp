@@ -1,6 +1,5 @@
 #include "server/requests.hpp"
 
-#include <cmath>
 #include <span>
 #include <string_view>
 
@@ -31,7 +30,7 @@ std::optional<Error> request_params(const json& body, std::span<const std::strin
 
 // Every run of a batch request stays under the sample cap.
 std::optional<Error> within_samples(const Params& p, long long cap) {
-  const long long samples = std::llround(p.duration / p.dt) + 1;
+  const long long samples = total_steps(p) + 1;
   if (samples <= cap) return std::nullopt;
   return Error::invalid("A batch run may hold at most " + std::to_string(cap) + " samples (duration/dt); this one " +
                             std::to_string(samples) + ".",

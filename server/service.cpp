@@ -1,7 +1,6 @@
 #include "server/service.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -203,7 +202,7 @@ Outcome<nlohmann::json> Service::run(const RunRequest& r) {
                                            " batch runs; try again in a moment.");
   }
   const Params& p = r.params;
-  const long long samples = std::llround(p.duration / p.dt) + 1;
+  const long long samples = total_steps(p) + 1;
   io::Trajectory main_t(samples, r.points, r.columns), cmp_t(samples, r.points, r.columns);
   nlohmann::json answer;
   if (r.compare) {

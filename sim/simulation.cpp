@@ -91,7 +91,7 @@ std::string describe_divergence(const char* what, double value, double t) {
 Simulation::Simulation(const Params& params)
     : params_(params), metrics_(params.dt) {
   derive_constants();
-  total_steps_ = std::llround(params_.duration / params_.dt);
+  total_steps_ = usv::total_steps(params_);
   sample_.k = 0;
   sample_.psi = params.psi0;
   sample_.r = params.r0;

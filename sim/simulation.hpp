@@ -13,6 +13,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <string>
 
 #include "sim/blocks.hpp"
@@ -91,6 +92,10 @@ struct RunResult {
   std::string divergence_reason;
   long long steps = 0;  // RK4 steps taken (samples seen minus one)
 };
+
+// The steps of a run of `p`: samples k = 0 .. round(duration / dt), so one
+// sample more than this.
+inline long long total_steps(const Params& p) { return std::llround(p.duration / p.dt); }
 
 // Where a run stands: its metrics, status and steps so far.
 inline RunResult run_result(const Simulation& sim) {
