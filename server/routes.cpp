@@ -103,12 +103,21 @@ class Routes {
 
  private:
   Service& service() { return c_.service; }
-  // A change of the session in the path: its token checked (a stranger
-  // learns nothing from a bad body), then `then` with the body.
+  // A change of the session in the path: its token checked first (a
+  // stranger learns nothing from a bad body), then `then` with the session's
+  // handle and the body.
   template <class Then>
   void changing(const Request& req, Response& res, bool allow_empty, Then then) {
-    if (auto s = service().session_to_change(id_of(req), bearer(req), Clock::now()); !s) return send_error(res, s.error());
-    with_body(req, res, allow_empty, then);
+    auto a = service().authorize(id_of(req), bearer(req), Clock::now());
+    if (!a) return send_error(res, a.error());
+    with_body(req, res, allow_empty, [&](const json& body) { then(*a, body); });
+  }
+  // The same for a change without a body.
+  template <class Then>
+  void changing(const Request& req, Response& res, Then then) {
+    auto a = service().authorize(id_of(req), bearer(req), Clock::now());
+    if (!a) return send_error(res, a.error());
+    then(*a);
   }
   // Who asked: the peer, or behind the configured proxy the last address
   // of X-Forwarded-For (the one the proxy itself saw), so that per-client
@@ -179,30 +188,32 @@ void Routes::sessions() {
     answer(res, service().lesson(id_of(req)), 200, [](const Experiment& x) { return io::experiment_to_json(x); });
   });
   http_.route("DELETE", R"(/api/sessions/([0-9a-f]+))", [this](const Request& req, Response& res) {
-    const auto done = service().delete_session(id_of(req), bearer(req), Clock::now());
-    if (!done) return send_error(res, done.error());
-    res.status = 204;
+    changing(req, res, [&](const Authorized& a) {
+      const auto done = service().delete_session(a);
+      if (!done) return send_error(res, done.error());
+      res.status = 204;
+    });
   });
   http_.route("PATCH", R"(/api/sessions/([0-9a-f]+)/params)", [this](const Request& req, Response& res) {
-    changing(req, res, false, [&](const json& body) {
-      answer(res, service().patch_params(id_of(req), bearer(req), params_edit(body), Clock::now()), 200, state_json);
+    changing(req, res, false, [&](const Authorized& a, const json& body) {
+      answer(res, service().patch_params(a, params_edit(body)), 200, state_json);
     });
   });
   http_.route("POST", R"(/api/sessions/([0-9a-f]+)/control)", [this](const Request& req, Response& res) {
-    changing(req, res, false, [&](const json& body) {
+    changing(req, res, false, [&](const Authorized& a, const json& body) {
       auto request = parse_control(body);
       if (!request) return send_error(res, request.error());
-      answer(res, service().control(id_of(req), bearer(req), *request, Clock::now()), 200, state_json);
+      answer(res, service().control(a, *request, Clock::now()), 200, state_json);
     });
   });
   http_.route("GET", R"(/api/sessions/([0-9a-f]+)/frame\.png)", [this](const Request& req, Response& res) {
-    if (auto s = service().session(id_of(req)); !s) return send_error(res, s.error());
-    if (!service().options().frame) return send_error(res, Error::of(ErrorKind::kBusy, "This server was started without a renderer."));
+    const auto s = service().session(id_of(req));
+    if (!s) return send_error(res, s.error());
     const auto w = query_int(req, "width", 16, 2048, 640);
     if (!w) return send_error(res, w.error());
     const auto h = query_int(req, "height", 16, 2048, 480);
     if (!h) return send_error(res, h.error());
-    const auto png = service().frame(id_of(req), *w, *h, Clock::now());
+    const auto png = service().frame(**s, *w, *h, Clock::now());
     if (!png) return send_error(res, png.error());
     res.set_content(std::string(png->begin(), png->end()), "image/png");
   });
@@ -215,24 +226,26 @@ void Routes::sessions() {
 void Routes::comparison() {
   static const std::string kPath = R"(/api/sessions/([0-9a-f]+)/comparison)";
   http_.route("PUT", kPath, [this](const Request& req, Response& res) {
-    changing(req, res, true, [&](const json& body) {
+    changing(req, res, true, [&](const Authorized& a, const json& body) {
       const auto o = parse_comparison(body, req.body.empty());
       if (!o) return send_error(res, o.error());
-      answer(res, service().set_comparison(id_of(req), bearer(req), *o, Clock::now()), 200, state_json);
+      answer(res, service().set_comparison(a, *o), 200, state_json);
     });
   });
   http_.route("PATCH", kPath, [this](const Request& req, Response& res) {
-    changing(req, res, false, [&](const json& body) {
-      answer(res, service().edit_comparison(id_of(req), bearer(req), overrides_edit(body), Clock::now()), 200, state_json);
+    changing(req, res, false, [&](const Authorized& a, const json& body) {
+      answer(res, service().edit_comparison(a, overrides_edit(body)), 200, state_json);
     });
   });
   http_.route("DELETE", kPath, [this](const Request& req, Response& res) {
-    const auto done = service().clear_comparison(id_of(req), bearer(req), Clock::now());
-    if (!done) return send_error(res, done.error());
-    res.status = 204;
+    changing(req, res, [&](const Authorized& a) {
+      const auto done = service().clear_comparison(a);
+      if (!done) return send_error(res, done.error());
+      res.status = 204;
+    });
   });
   http_.route("POST", kPath + "/swap", [this](const Request& req, Response& res) {
-    answer(res, service().swap_comparison(id_of(req), bearer(req), Clock::now()), 200, state_json);
+    changing(req, res, [&](const Authorized& a) { answer(res, service().swap_comparison(a), 200, state_json); });
   });
 }
 
@@ -277,12 +290,13 @@ void Routes::batch() {
 
 void Routes::streams() {
   http_.route("GET", R"(/api/sessions/([0-9a-f]+)/stream)", [this](const Request& req, Response& res) {
-    if (auto s = service().session(id_of(req)); !s) return send_error(res, s.error());
+    auto s = service().session(id_of(req));
+    if (!s) return send_error(res, s.error());
     const auto rate = query_int(req, "rate", 1, kMaxEventRate, kDefaultEventRate);
     if (!rate) return send_error(res, rate.error());
     const auto samples_per_s = query_int(req, "samples_per_s", 1, kMaxSamplesPerSecond, kDefaultSamplesPerSecond);
     if (!samples_per_s) return send_error(res, samples_per_s.error());
-    auto place = service().open_session_stream(id_of(req));
+    auto place = service().open_session_stream(std::move(*s));
     if (!place) return send_error(res, place.error());
     const auto period = std::chrono::nanoseconds(1'000'000'000 / *rate);
     const auto max_rows = static_cast<std::size_t>(std::max(1, (*samples_per_s + *rate - 1) / *rate));

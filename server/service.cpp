@@ -81,10 +81,9 @@ Outcome<std::shared_ptr<Session>> Service::session(const std::string& id) const 
   return s;
 }
 
-Outcome<std::shared_ptr<Session>> Service::session_to_change(const std::string& id, const std::string& token,
-                                                             Clock::time_point now) {
+Outcome<Authorized> Service::authorize(const std::string& id, const std::string& token, Clock::time_point now) {
   auto s = session(id);
-  if (!s) return s;
+  if (!s) return s.error();
   if (token.empty()) {
     return Error::of(ErrorKind::kUnauthorized,
                      "This request changes the session: send 'Authorization: Bearer <token>' with the token that POST "
@@ -92,60 +91,49 @@ Outcome<std::shared_ptr<Session>> Service::session_to_change(const std::string& 
   }
   if (!(*s)->token_matches(token)) return Error::of(ErrorKind::kForbidden, "The token does not belong to this session.");
   (*s)->touch(now);
-  return s;
+  return Authorized(std::move(*s));
 }
 
-Outcome<Done> Service::delete_session(const std::string& id, const std::string& token, Clock::time_point now) {
-  auto s = session_to_change(id, token, now);
-  if (!s) return s.error();
-  manager_.remove(id);
+Outcome<Done> Service::delete_session(const Authorized& a) {
+  manager_.remove(a.session().id());
   return Done{};
 }
 
-// A change of the session `id` that `token` allows: `change` makes it and
-// gives its error, if any; the answer is the session's view after it.
-template <class Change>
-Outcome<SessionView> change_session(Service& service, const std::string& id, const std::string& token,
-                                    Clock::time_point now, Change change) {
-  auto s = service.session_to_change(id, token, now);
-  if (!s) return s.error();
-  if (std::optional<Error> e = change(**s)) return *e;
-  return (*s)->view();
+namespace {
+
+// The answer of a change: its error, or the session's view after it.
+Outcome<SessionView> changed(Session& s, std::optional<Error> e) {
+  if (e) return *e;
+  return s.view();
 }
 
-Outcome<SessionView> Service::patch_params(const std::string& id, const std::string& token, const ParamsEdit& edit,
-                                           Clock::time_point now) {
-  return change_session(*this, id, token, now, [&](Session& s) { return parameter_error(s.patch_params(edit)); });
+}  // namespace
+
+Outcome<SessionView> Service::patch_params(const Authorized& a, const ParamsEdit& edit) {
+  return changed(a.session(), parameter_error(a.session().patch_params(edit)));
 }
 
-Outcome<SessionView> Service::control(const std::string& id, const std::string& token, const ControlRequest& r,
-                                      Clock::time_point now) {
-  return change_session(*this, id, token, now, [&](Session& s) { return s.control(r.action, r.time_scale, now); });
+Outcome<SessionView> Service::control(const Authorized& a, const ControlRequest& r, Clock::time_point now) {
+  return changed(a.session(), a.session().control(r.action, r.time_scale, now));
 }
 
-Outcome<SessionView> Service::set_comparison(const std::string& id, const std::string& token, const Overrides& o,
-                                             Clock::time_point now) {
-  return change_session(*this, id, token, now, [&](Session& s) { return parameter_error(s.set_comparison(o)); });
+Outcome<SessionView> Service::set_comparison(const Authorized& a, const Overrides& o) {
+  return changed(a.session(), parameter_error(a.session().set_comparison(o)));
 }
 
-Outcome<SessionView> Service::edit_comparison(const std::string& id, const std::string& token,
-                                              const OverridesEdit& edit, Clock::time_point now) {
-  return change_session(*this, id, token, now, [&](Session& s) -> std::optional<Error> {
-    auto errors = s.edit_comparison(edit);
-    if (!errors) return Error::of(ErrorKind::kConflict, "This session has no comparison: PUT one first.");
-    return parameter_error(std::move(*errors));
-  });
+Outcome<SessionView> Service::edit_comparison(const Authorized& a, const OverridesEdit& edit) {
+  auto errors = a.session().edit_comparison(edit);
+  if (!errors) return Error::of(ErrorKind::kConflict, "This session has no comparison: PUT one first.");
+  return changed(a.session(), parameter_error(std::move(*errors)));
 }
 
-Outcome<Done> Service::clear_comparison(const std::string& id, const std::string& token, Clock::time_point now) {
-  auto s = session_to_change(id, token, now);
-  if (!s) return s.error();
-  if (!(*s)->clear_comparison()) return Error::of(ErrorKind::kNotFound, "This session has no comparison.");
+Outcome<Done> Service::clear_comparison(const Authorized& a) {
+  if (!a.session().clear_comparison()) return Error::of(ErrorKind::kNotFound, "This session has no comparison.");
   return Done{};
 }
 
-Outcome<SessionView> Service::swap_comparison(const std::string& id, const std::string& token, Clock::time_point now) {
-  return change_session(*this, id, token, now, [](Session& s) { return s.swap_comparison(); });
+Outcome<SessionView> Service::swap_comparison(const Authorized& a) {
+  return changed(a.session(), a.session().swap_comparison());
 }
 
 Outcome<Experiment> Service::experiment(const std::string& id) const {
@@ -159,14 +147,11 @@ Outcome<Experiment> Service::experiment(const std::string& id) const {
   return std::move(*x);
 }
 
-Outcome<std::vector<std::uint8_t>> Service::frame(const std::string& id, int width_px, int height_px,
-                                                  Clock::time_point now) {
-  auto s = session(id);
-  if (!s) return s.error();
+Outcome<std::vector<std::uint8_t>> Service::frame(Session& s, int width_px, int height_px, Clock::time_point now) {
   if (!options_.frame) return Error::of(ErrorKind::kBusy, "This server was started without a renderer.");
-  (*s)->touch(now);
+  s.touch(now);
   std::string error;
-  std::vector<std::uint8_t> png = options_.frame(FrameRequest{(*s)->frame_state(), width_px, height_px}, error);
+  std::vector<std::uint8_t> png = options_.frame(FrameRequest{s.frame_state(), width_px, height_px}, error);
   if (png.empty()) return Error::of(ErrorKind::kBusy, "No frame: " + error);
   return png;
 }
@@ -258,18 +243,16 @@ std::optional<Error> Service::take_stream_place(std::shared_ptr<void>& place, co
   return std::nullopt;
 }
 
-Outcome<StreamPlace> Service::open_session_stream(const std::string& id) {
-  auto s = session(id);
-  if (!s) return s.error();
+Outcome<StreamPlace> Service::open_session_stream(std::shared_ptr<Session> s) {
   std::shared_ptr<void> stream_place;
   if (auto e = take_stream_place(stream_place, "; close one or try again later.")) return *e;
-  manager_.stream_opened(**s);
+  manager_.stream_opened(*s);
   // When the stream ends: the session's accounting, then the server's place.
-  std::shared_ptr<void> place(nullptr, [this, session = *s, stream_place](void*) mutable {
+  std::shared_ptr<void> place(nullptr, [this, session = s, stream_place](void*) mutable {
     manager_.stream_closed(*session, Clock::now());
     stream_place.reset();
   });
-  return StreamPlace{*s, std::move(place)};
+  return StreamPlace{std::move(s), std::move(place)};
 }
 
 Outcome<StreamPlace> Service::open_sweep_stream(const std::string& id) {

@@ -102,6 +102,20 @@ struct Health {
 using ParamsEdit = std::function<std::vector<ParamError>(Params&)>;
 using OverridesEdit = std::function<std::vector<ParamError>(Overrides&)>;
 
+class Service;
+
+// A session whose token the service has checked. Only the service makes one,
+// so no change can be reached without the check.
+class Authorized {
+ public:
+  Session& session() const { return *session_; }
+
+ private:
+  friend class Service;
+  explicit Authorized(std::shared_ptr<Session> s) : session_(std::move(s)) {}
+  std::shared_ptr<Session> session_;
+};
+
 class Service {
  public:
   explicit Service(ServiceOptions options);
@@ -118,24 +132,20 @@ class Service {
   Outcome<std::shared_ptr<Session>> create_session(NewSession request, Clock::time_point now);
   std::vector<std::shared_ptr<Session>> sessions() const;
   Outcome<std::shared_ptr<Session>> session(const std::string& id) const;
-  // The session, touched, if `token` is its own.
-  Outcome<std::shared_ptr<Session>> session_to_change(const std::string& id, const std::string& token,
-                                                      Clock::time_point now);
-  Outcome<Done> delete_session(const std::string& id, const std::string& token, Clock::time_point now);
-  Outcome<SessionView> patch_params(const std::string& id, const std::string& token, const ParamsEdit& edit,
-                                    Clock::time_point now);
-  Outcome<SessionView> control(const std::string& id, const std::string& token, const ControlRequest& request,
-                               Clock::time_point now);
-  Outcome<SessionView> set_comparison(const std::string& id, const std::string& token, const Overrides& o,
-                                      Clock::time_point now);
-  Outcome<SessionView> edit_comparison(const std::string& id, const std::string& token, const OverridesEdit& edit,
-                                       Clock::time_point now);
-  Outcome<Done> clear_comparison(const std::string& id, const std::string& token, Clock::time_point now);
-  Outcome<SessionView> swap_comparison(const std::string& id, const std::string& token, Clock::time_point now);
+  // The session `id`, touched, if `token` is its own: the handle every
+  // change takes (one lookup, one check per request).
+  Outcome<Authorized> authorize(const std::string& id, const std::string& token, Clock::time_point now);
+  Outcome<Done> delete_session(const Authorized& a);
+  Outcome<SessionView> patch_params(const Authorized& a, const ParamsEdit& edit);
+  Outcome<SessionView> control(const Authorized& a, const ControlRequest& request, Clock::time_point now);
+  Outcome<SessionView> set_comparison(const Authorized& a, const Overrides& o);
+  Outcome<SessionView> edit_comparison(const Authorized& a, const OverridesEdit& edit);
+  Outcome<Done> clear_comparison(const Authorized& a);
+  Outcome<SessionView> swap_comparison(const Authorized& a);
   // The session as an experiment file's content.
   Outcome<Experiment> experiment(const std::string& id) const;
   // A frame of the session at width x height (checked by the caller's parse).
-  Outcome<std::vector<std::uint8_t>> frame(const std::string& id, int width_px, int height_px, Clock::time_point now);
+  Outcome<std::vector<std::uint8_t>> frame(Session& s, int width_px, int height_px, Clock::time_point now);
 
   // The lessons folder's experiments, by file name without .json, in name
   // order (read at each call: a teacher may add one while it runs).
@@ -151,7 +161,7 @@ class Service {
   Outcome<SweepJobView> cancel_sweep(const std::string& id, const std::string& token);
 
   // A place for a session's stream (or a sweep's), busy beyond max_streams.
-  Outcome<StreamPlace> open_session_stream(const std::string& id);
+  Outcome<StreamPlace> open_session_stream(std::shared_ptr<Session> s);
   Outcome<StreamPlace> open_sweep_stream(const std::string& id);
 
   SessionManager& manager() { return manager_; }

@@ -13,7 +13,7 @@ import { comparisonRows, setComparison, wireComparison } from './comparison.js';
 import { wireExperiments } from './experiments.js';
 import { explainChatter } from './chatter.js';
 import { showLemmas } from './lemmas.js';
-import { liveScene, showShip } from './ship-panel.js';
+import { initScenePicker, liveScene, showShip } from './ship-panel.js';
 import { control, createSession, openStream, refreshSession } from './session.js';
 import './counters.js';
 
@@ -60,6 +60,7 @@ function frame() {
     }
     if (!state.fixedScene) showShip(liveScene(view));
     state.stats.frames++;
+    $('panel-plots').dataset.redraws = String(state.stats.frames);
   }
   state.stats.busyMs += performance.now() - t0;
 }
@@ -118,6 +119,7 @@ async function main() {
   state.schema = Object.fromEntries(schema.params.map((r) => [r.key, r]));
   buildControls();
   wireButtons();
+  initScenePicker();
   wireComparison();
   await wireExperiments();
   state.plots = new Plots(window.uPlot, schema.columns);

@@ -30,13 +30,13 @@ const fmt = (v) => (Number.isInteger(v) ? v.toLocaleString('en') : Number(v.toPr
 export function initBatchViews(ctx) {
   const { api, state, uPlot } = ctx;
   const paper = { charts: {}, data: null, scenario: null, summaries: null };
-  state.paper = paper;
 
   function drawPaper(traj) {
     $('paper-figures').hidden = false;
     for (const [name, series] of Object.entries(PAPER_PLOTS)) {
       const el = $(`paper-plot-${name}`);
       const data = [traj.t, ...series.map(([c]) => traj[c])];
+      el.dataset.points = String(traj.t.length);  // what the figure draws, for a reader of the page
       if (paper.charts[name]) {
         paper.charts[name].setData(data);
         continue;
@@ -113,8 +113,8 @@ export function initBatchViews(ctx) {
   window.addEventListener('afterprint', () => document.body.classList.remove('print-paper'));
 
   // ---- the trade-off map ----
-  const sweep = { id: null, token: null, rows: [], columns: [], status: null, total: 0, done: 0, es: null, axes: [], current: null, chart: null, order: [] };
-  state.sweep = sweep;
+  const sweep = { id: null, token: null, rows: [], columns: [], status: null, total: 0, done: 0, es: null, axes: [], current: null, chart: null, order: [],
+    finished: false, drawnAt: null };
   const numeric = state.order.filter((r) => r.type === 'number');
   for (const sel of ['sw-key', 'sw-key2']) for (const r of numeric) $(sel).append(new Option(r.key, r.key));
   $('sw-key').value = 'chi';
@@ -176,11 +176,27 @@ export function initBatchViews(ctx) {
         { label: 'Pareto front', stroke: color('ok'), width: 2, spanGaps: true, points: { show: true, size: 8, fill: color('ok') } },
         { label: 'your setting', stroke: color('accent'), paths: none, points: { show: true, size: 12, fill: color('accent') } }],
       cursor: { drag: { x: false, y: false } },
+      hooks: { draw: [(u) => placeRuns(u, pts)] },
     }, data, el);
     sweep.chart.over.addEventListener('click', (e) => {
       const idx = sweep.chart.cursor.idx;
       if (idx != null && sweep.order[idx] >= 0) pick(sweep.order[idx], e.shiftKey);
     });
+  }
+  // Where each run is drawn, in CSS pixels of the plot area, once the chart
+  // has drawn (its scales are set then), onto the table's rows.
+  function placeRuns(u, pts) {
+    sweep.drawnAt = new Map(pts.filter((p) => p.i >= 0).map((p) => [p.i, [u.valToPos(p.x, 'x'), u.valToPos(p.y, 'y')]]));
+    placeRows();
+  }
+  function placeRows() {
+    for (const tr of $('sw-runs-rows').children) {
+      const at = sweep.drawnAt && sweep.drawnAt.get(Number(tr.dataset.run));
+      if (at && Number.isFinite(at[0]) && Number.isFinite(at[1])) { tr.dataset.x = String(at[0]); tr.dataset.y = String(at[1]); } else {
+        delete tr.dataset.x;
+        delete tr.dataset.y;
+      }
+    }
   }
 
   // A colour from dark blue to yellow for t in [0, 1].
@@ -226,6 +242,10 @@ export function initBatchViews(ctx) {
     g.fillStyle = color('plot-none'); g.fillRect(W - right + 20, H - bottom + 24, 18, 12);
     g.fillStyle = color('plot-label'); g.fillText('diverged', W - right + 42, H - bottom + 34);
     sweep.cell = { left, top, cw, ch };
+    // Each cell's centre, in CSS pixels of the canvas, for the table.
+    const r = canvas.getBoundingClientRect(), kx = r.width / W, ky = r.height / H;
+    sweep.drawnAt = new Map(sweep.rows.flatMap((row, n) => (row ? [[n, [
+      (left + (n % a1.count + 0.5) * cw) * kx, (top + (a0.count - 1 - Math.floor(n / a1.count) + 0.5) * ch) * ky]]] : [])));
   }
   $('sw-heatmap').addEventListener('click', (e) => {
     if (!sweep.cell || sweep.axes.length < 2) return;
@@ -238,6 +258,47 @@ export function initBatchViews(ctx) {
   function redraw() {
     if (!sweep.columns.length) return;
     if (sweep.axes.length === 2) { $('sw-scatter').hidden = true; drawHeatmap(); } else { $('sw-heatmap').hidden = true; drawScatter(); }
+    if (sweep.finished) runsTable();
+  }
+
+  // The runs as a table under the picture, once the sweep has ended: each its
+  // swept values and metrics, a button to load it and one to compare, and
+  // where the picture draws it (data-x, data-y; no position: not drawn).
+  function runsTable() {
+    const xName = $('sw-x').value, yName = $('sw-y').value, metricName = $('sw-metric').value;
+    const shown = sweep.axes.length === 2 ? [metricName] : [xName, yName];
+    $('sw-runs-head').replaceChildren(...[...sweep.axes.map((a) => a.key), ...shown, 'diverged', ''].map((t) => {
+      const th = document.createElement('th');
+      th.scope = 'col';
+      th.textContent = t;
+      return th;
+    }));
+    const body = $('sw-runs-rows');
+    body.replaceChildren(...sweep.rows.flatMap((row, n) => {
+      if (!row) return [];
+      const tr = document.createElement('tr');
+      tr.dataset.run = String(n);
+      const diverged = !!cell(row, 'diverged');
+      for (const v of [...sweep.axes.map((a) => cell(row, a.key)), ...shown.map((m) => (diverged ? NaN : metric(row, m)))]) {
+        const td = document.createElement('td');
+        td.textContent = Number.isFinite(v) ? fmt(v) : '–';
+        tr.append(td);
+      }
+      const d = document.createElement('td');
+      d.textContent = diverged ? 'yes' : '';
+      const buttons = document.createElement('td');
+      for (const [text, cmp] of [['Load', false], ['Compare', true]]) {
+        const b = document.createElement('button');
+        b.type = 'button';
+        b.textContent = text;
+        b.addEventListener('click', () => pick(n, cmp));
+        buttons.append(b);
+      }
+      tr.append(d, buttons);
+      return [tr];
+    }));
+    placeRows();
+    $('sw-runs-box').hidden = false;
   }
   for (const id of ['sw-x', 'sw-y', 'sw-logx', 'sw-logy', 'sw-metric']) $(id).addEventListener('change', redraw);
 
@@ -257,6 +318,8 @@ export function initBatchViews(ctx) {
     $('sw-run').disabled = false;
     $('sw-cancel').disabled = true;
     sweep.status = status;
+    sweep.finished = true;
+    $('sw-csv').hidden = false;
     $('sw-status').textContent = `${sweep.done} of ${sweep.total} runs ${status === 'done' ? 'done' : status}.`;
     redraw();
   }
@@ -268,7 +331,10 @@ export function initBatchViews(ctx) {
     const r = await api('POST', '/api/sweeps', { ...state.params, axes });
     if (!r.ok) { $('sw-error').textContent = (r.json && r.json.error) || `HTTP ${r.status}`; return; }
     Object.assign(sweep, { id: r.json.id, token: r.json.token, columns: r.json.columns, total: r.json.total, done: 0,
-      rows: new Array(r.json.total).fill(null), status: r.json.status, axes, current: null });
+      rows: new Array(r.json.total).fill(null), status: r.json.status, axes, current: null, finished: false, drawnAt: null });
+    $('sw-csv').href = `/api/sweeps/${sweep.id}?format=csv`;
+    $('sw-csv').hidden = true;
+    $('sw-runs-box').hidden = true;
     $('sw-run').disabled = true;
     $('sw-cancel').disabled = false;
     $('sw-progress').max = sweep.total;

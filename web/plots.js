@@ -146,6 +146,7 @@ export class Plots {
           const c = this.charts.find((x) => x.el === e.target);
           if (!c) continue;
           c.visible = e.isIntersecting;
+          c.el.dataset.onScreen = String(c.visible);
           if (c.visible && c.stale && this.onShown) this.onShown();
         }
       });
@@ -179,9 +180,17 @@ export class Plots {
         legend: { live: true },
         cursor: { drag: { x: false, y: false } },
       };
+      // The chart's series and what it draws, on its element (data-series,
+      // data-shown, data-points, data-from): a reader or a test need not open
+      // the canvas or the chart object.
+      opts.hooks = { setSeries: [(u) => describeShown(el, u, all)] };
       if (old[index]) old[index].chart.destroy();
       const chart = new uPlot(opts, [[], ...all.map(() => [])], el);
+      el.dataset.series = all.map((s) => s.name).join(' ');
+      describeShown(el, chart, all);
+      el.dataset.points = '0';
       const prev = old[index];
+      el.dataset.onScreen = String(prev ? prev.visible : true);
       return { chart, cols: all.map((s) => s.name), cmpIndex: all.flatMap((s, i) => (s.cmp ? [i + 1] : [])),
         el, visible: prev ? prev.visible : true, stale: true, settled: !!p.settled };
     });
@@ -198,10 +207,6 @@ export class Plots {
   setShowComparison(show) {
     this.showComparison = show;
     for (const c of this.charts) for (const i of c.cmpIndex) c.chart.setSeries(i, { show });
-  }
-  // The series each chart holds, by column name, and whether each is shown.
-  seriesNames() {
-    return this.charts.map((c) => ({ id: c.el.id, cols: c.cols, shown: c.cols.map((_, i) => c.chart.series[i + 1].show) }));
   }
   resize() {
     for (const { chart, el } of this.charts) chart.setSize({ width: Math.max(300, el.clientWidth), height: 200 });
@@ -224,8 +229,14 @@ export class Plots {
       const d = envelope(c.settled ? settled : view, c.cols, Math.max(100, Math.floor((c.el.clientWidth || 600) / 2)));
       // With a comparison, any column may have samples without a value (NaN).
       c.chart.setData([d.t, ...c.cols.map((col) => (this.comparison ? gaps(d[col]) : d[col]))]);
+      c.el.dataset.points = String(d.t.length);
+      c.el.dataset.from = d.t.length ? String(d.t[0]) : '';
       c.stale = false;
     }
   }
-  visibleCount() { return this.charts.filter((c) => c.visible).length; }
+}
+
+// Which of a chart's series are shown, by column name, on its element.
+function describeShown(el, chart, all) {
+  el.dataset.shown = all.filter((s, i) => chart.series[i + 1].show).map((s) => s.name).join(' ');
 }

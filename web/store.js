@@ -29,21 +29,15 @@ export const state = {
   buffer: null,      // made from the schema's streamed columns
   latest: null,      // newest sample (columns of one row)
   plots: null,
-  fixedScene: null,  // a scene shown instead of the live one (test hook)
-  showScene: null,   // showScene(scene): shows it instead of the live one, null: live again (test hook)
-  lastScene: null,   // what the ship canvas shows
+  fixedScene: null,  // a scene file shown instead of the live ship
   dirty: false,
   frozen: false,
   windowSeconds: 30,
   es: null,
   history: [],       // [wall ms, sim t, messages...] for per-second rates
   stats: { busyMs: 0, frames: 0, events: 0, since: performance.now() },
-  // The batch views' (web/batch.js).
-  paper: null,       // "Reproduce the paper": its runs and plots
-  sweep: null,       // the trade-off map: its job and points
 };
 Object.seal(state);  // a field not declared above is a mistake
-window.__usv = state;  // for the browser tests and the curious
 
 export async function api(method, path, body) {
   const headers = { 'Content-Type': 'application/json' };

@@ -31,6 +31,12 @@ class ServiceTest : public ::testing::Test {
     EXPECT_TRUE(s);
     return *s;
   }
+  // The owner's handle of `s` (its own token).
+  Authorized owner(const std::shared_ptr<Session>& s) {
+    auto a = service.authorize(s->id(), s->token(), t0);
+    EXPECT_TRUE(a);
+    return *a;
+  }
   Service service{options()};
   const Clock::time_point t0 = Clock::now();
 };
@@ -47,25 +53,27 @@ TEST_F(ServiceTest, ASessionAdvancesOnlyWithTheInjectedClock) {
 
 TEST_F(ServiceTest, ChangesNeedTheSessionsOwnToken) {
   auto s = create();
-  const auto none = service.patch_params(s->id(), "", params_edit({{"c1", 2.0}}), t0);
+  const auto none = service.authorize(s->id(), "", t0);
   ASSERT_FALSE(none);
   EXPECT_EQ(none.error().kind, ErrorKind::kUnauthorized);
-  const auto wrong = service.patch_params(s->id(), std::string(s->token().size(), '0'), params_edit({{"c1", 2.0}}), t0);
+  const auto wrong = service.authorize(s->id(), std::string(s->token().size(), '0'), t0);
   ASSERT_FALSE(wrong);
   EXPECT_EQ(wrong.error().kind, ErrorKind::kForbidden);
-  EXPECT_NE(s->view().requested.c1, 2.0);  // neither changed anything
-  const auto ok = service.patch_params(s->id(), s->token(), params_edit({{"c1", 2.0}}), t0);
-  ASSERT_TRUE(ok);
-  EXPECT_EQ(ok->requested.c1, 2.0);
-  const auto missing = service.patch_params("0123456789abcdef", s->token(), params_edit({{"c1", 2.0}}), t0);
+  const auto missing = service.authorize("0123456789abcdef", s->token(), t0);
   ASSERT_FALSE(missing);
   EXPECT_EQ(missing.error().kind, ErrorKind::kNotFound);
+  const auto a = service.authorize(s->id(), s->token(), t0);
+  ASSERT_TRUE(a);
+  EXPECT_EQ(&a->session(), s.get());
+  const auto ok = service.patch_params(*a, params_edit({{"c1", 2.0}}));
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->requested.c1, 2.0);
 }
 
 TEST_F(ServiceTest, ABadParameterIsInvalidWithItsKeyAndChangesNothing) {
   auto s = create();
   const auto before = s->view().params_version;
-  const auto r = service.patch_params(s->id(), s->token(), params_edit({{"chi", -1.0}}), t0);
+  const auto r = service.patch_params(owner(s), params_edit({{"chi", -1.0}}));
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().kind, ErrorKind::kInvalid);
   ASSERT_FALSE(r.error().params.empty());  // chi and the channels it sets
@@ -75,18 +83,19 @@ TEST_F(ServiceTest, ABadParameterIsInvalidWithItsKeyAndChangesNothing) {
 
 TEST_F(ServiceTest, TheComparisonsConflictsAndItsLifecycle) {
   auto s = create();
-  const auto swap = service.swap_comparison(s->id(), s->token(), t0);
+  const Authorized a = owner(s);
+  const auto swap = service.swap_comparison(a);
   ASSERT_FALSE(swap);
   EXPECT_EQ(swap.error().kind, ErrorKind::kConflict);
-  const auto edit = service.edit_comparison(s->id(), s->token(), overrides_edit({{"chi", 0.0}}), t0);
+  const auto edit = service.edit_comparison(a, overrides_edit({{"chi", 0.0}}));
   ASSERT_FALSE(edit);
   EXPECT_EQ(edit.error().kind, ErrorKind::kConflict);
-  const auto clear = service.clear_comparison(s->id(), s->token(), t0);
+  const auto clear = service.clear_comparison(a);
   ASSERT_FALSE(clear);
   EXPECT_EQ(clear.error().kind, ErrorKind::kNotFound);
-  ASSERT_TRUE(service.set_comparison(s->id(), s->token(), *parse_comparison(json::object(), true), t0));
-  ASSERT_TRUE(service.swap_comparison(s->id(), s->token(), t0));
-  EXPECT_TRUE(service.clear_comparison(s->id(), s->token(), t0));
+  ASSERT_TRUE(service.set_comparison(a, *parse_comparison(json::object(), true)));
+  ASSERT_TRUE(service.swap_comparison(a));
+  EXPECT_TRUE(service.clear_comparison(a));
 }
 
 TEST_F(ServiceTest, BeyondItsLimitsTheServiceIsBusy) {
@@ -98,25 +107,26 @@ TEST_F(ServiceTest, BeyondItsLimitsTheServiceIsBusy) {
   EXPECT_EQ(third.error().kind, ErrorKind::kBusy);
   EXPECT_EQ(service.sessions().size(), 2u);
 
-  auto first = service.open_session_stream(a->id());
+  auto first = service.open_session_stream(a);
   ASSERT_TRUE(first);
   EXPECT_EQ(service.health(t0).streams, 1u);
-  const auto second = service.open_session_stream(a->id());
+  const auto second = service.open_session_stream(a);
   ASSERT_FALSE(second);
   EXPECT_EQ(second.error().kind, ErrorKind::kBusy);
   first = Error::of(ErrorKind::kInvalid, "");  // the place is released with its last copy
   EXPECT_EQ(service.health(t0).streams, 0u);
-  EXPECT_TRUE(service.open_session_stream(a->id()));
+  EXPECT_TRUE(service.open_session_stream(a));
 }
 
 TEST_F(ServiceTest, ControlStepsAPausedSessionAndRefusesABadTimeScale) {
   auto s = create();
-  ASSERT_TRUE(service.control(s->id(), s->token(), {Action::kPause, std::nullopt}, t0));
+  const Authorized a = owner(s);
+  ASSERT_TRUE(service.control(a, {Action::kPause, std::nullopt}, t0));
   const long long k = s->view().sample.k;
-  const auto stepped = service.control(s->id(), s->token(), {Action::kStep, std::nullopt}, t0 + 1s);
+  const auto stepped = service.control(a, {Action::kStep, std::nullopt}, t0 + 1s);
   ASSERT_TRUE(stepped);
   EXPECT_EQ(stepped->sample.k, k + 1);
-  const auto bad = service.control(s->id(), s->token(), {Action::kNone, 1000.0}, t0 + 1s);
+  const auto bad = service.control(a, {Action::kNone, 1000.0}, t0 + 1s);
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().kind, ErrorKind::kInvalid);
   EXPECT_EQ(bad.error().key, "time_scale");
@@ -125,7 +135,7 @@ TEST_F(ServiceTest, ControlStepsAPausedSessionAndRefusesABadTimeScale) {
 
 TEST_F(ServiceTest, DeletedSessionsAreGone) {
   auto s = create();
-  ASSERT_TRUE(service.delete_session(s->id(), s->token(), t0));
+  ASSERT_TRUE(service.delete_session(owner(s)));
   EXPECT_TRUE(s->channel().closed());
   const auto again = service.session(s->id());
   ASSERT_FALSE(again);

@@ -75,6 +75,23 @@ const linked = (page) => Object.fromEntries(new URL(page.url()).searchParams);
 const linkSays = (page, key, value, timeout = 5000) =>
   page.waitForFunction(([k, v]) => new URL(location.href).searchParams.get(k) === v, [key, String(value)], { timeout });
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+// What a plot says of itself on its element: its series by column name, which
+// are shown, how many points it draws and from when, whether it is on the screen.
+const PLOT_IDS = ['plot-heading', 'plot-rate', 'plot-error', 'plot-eso', 'plot-rudder', 'plot-terms', 'plot-lemma2', 'plot-lemma3'];
+const plotsSay = (page) => page.evaluate((ids) => ids.map((id) => {
+  const d = document.getElementById(id).dataset, words = (t) => (t ? t.split(' ') : []);
+  return { id, cols: words(d.series), shown: words(d.shown), points: Number(d.points), from: d.from === '' ? NaN : Number(d.from), onScreen: d.onScreen === 'true' };
+}), PLOT_IDS);
+const plotPoints = (page, id) => page.evaluate((i) => Number(document.getElementById(i).dataset.points), id);
+// The samples behind the plots, as the page's "Export samples (CSV)" saves them: columns of numbers.
+async function samples(page) {
+  const [head, ...lines] = (await downloaded(page, '#btn-export-csv')).trim().split('\n');
+  const names = head.split(','), cols = Object.fromEntries(names.map((n) => [n, []]));
+  for (const line of lines) line.split(',').forEach((v, i) => cols[names[i]].push(Number(v)));
+  return cols;
+}
+// The scene the ship's canvas shows, as the page writes it on the canvas.
+const shownScene = async (page) => JSON.parse(await page.getAttribute('#ship', 'data-scene'));
 const getSession = async (id) => (await fetch(`${base}/api/sessions/${id}`)).json();
 
 before(async () => {
@@ -106,7 +123,7 @@ describe('dashboard', () => {
     await sleep(1500);
     const t2 = await simTime(page);
     assert.ok(t2 > t1 + 0.8, `sim-time ${t1} -> ${t2}`);
-    const points = await page.evaluate(() => window.__usv.plots.charts.map((c) => c.chart.data[0].length));
+    const points = (await plotsSay(page)).map((p) => p.points);
     assert.equal(points.length, 8);
     // The six open plots are drawn; the lemmas' two wait, folded away, until opened.
     for (const n of points.slice(0, 6)) assert.ok(n > 100, `a plot has ${n} points`);
@@ -114,9 +131,10 @@ describe('dashboard', () => {
     await page.click('#lemmas-title');
     // They draw from the settling time (10 s) on: nothing yet at 1x, then the axis starts there.
     await page.selectOption('#time-scale', '10');
-    await page.waitForFunction(() => window.__usv.plots.charts[6].chart.data[0].length > 100, null, { timeout: 15000 });
-    await page.waitForFunction(() => window.__usv.plots.charts[7].chart.data[0].length > 100);
-    assert.ok(await page.evaluate(() => window.__usv.plots.charts[6].chart.data[0][0] >= 10));
+    await page.waitForFunction(() => Number(document.getElementById('plot-lemma2').dataset.points) > 100, null, { timeout: 15000 });
+    await page.waitForFunction(() => Number(document.getElementById('plot-lemma3').dataset.points) > 100);
+    const lemma2 = (await plotsSay(page))[6];
+    assert.ok(lemma2.from >= 10, `the lemma plot starts at ${lemma2.from} s`);
     assert.ok(Number(await page.textContent('#executions-q-tau')) > 0);
     await page.screenshot({ path: path.join(artifacts, 'dashboard.png'), fullPage: true });
     assert.deepEqual(errors, []);
@@ -132,10 +150,7 @@ describe('dashboard', () => {
     assert.equal((await getSession(id)).params.chi, 0.05);
     await sleep(800);
     // The newest streamed Q(psi) values lie on the new 0.05 grid.
-    const levels = await page.evaluate(() => {
-      const v = window.__usv.buffer.window(0.3);
-      return Array.from(v.q_psi.slice(-20)).map((q) => q / 0.05);
-    });
+    const levels = (await samples(page)).q_psi.slice(-20).map((q) => q / 0.05);
     assert.ok(levels.length > 5);
     for (const l of levels) assert.ok(Math.abs(l - Math.round(l)) < 1e-9, `Q(psi)/0.05 = ${l}`);
     assert.match(page.url(), /chi=0.05/);  // the link reproduces the setup
@@ -271,7 +286,7 @@ describe('dashboard', () => {
     const { page } = await openPage(`${base}/`, { width: 1280, height: 2600 });
     await page.selectOption('#time-scale', '10');   // fill the 60 s window quickly (the stream keeps ~250 samples per sim second)
     await page.selectOption('#window', '60');
-    await page.waitForFunction(() => window.__usv.buffer.length && window.__usv.buffer.lastT() > 62, null, { timeout: 20000 });
+    await page.waitForFunction(() => Number(document.getElementById('sim-time').textContent) > 62, null, { timeout: 20000 });
     await page.selectOption('#time-scale', '1');
     await sleep(500);
     const cdp = await page.context().newCDPSession(page);
@@ -279,24 +294,25 @@ describe('dashboard', () => {
     const metric = async () => Object.fromEntries((await cdp.send('Performance.getMetrics')).metrics.map((m) => [m.name, m.value]));
     // Main-thread busy fraction and redraws per second over 5 s of wall time.
     const measure = async () => {
-      const frames0 = await page.evaluate(() => window.__usv.stats.frames);
+      const redraws = () => page.evaluate(() => Number(document.getElementById('panel-plots').dataset.redraws));
+      const frames0 = await redraws();
       const m0 = await metric();
       await sleep(5000);
       const m1 = await metric();
-      const frames1 = await page.evaluate(() => window.__usv.stats.frames);
+      const frames1 = await redraws();
       const wall = m1.Timestamp - m0.Timestamp;
       return { busy: (m1.TaskDuration - m0.TaskDuration) / wall, redraws: (frames1 - frames0) / wall, wall };
     };
     const { busy, redraws, wall } = await measure();
-    const points = await page.evaluate(() => window.__usv.plots.charts[0].chart.data[0].length);
-    const visible = await page.evaluate(() => window.__usv.plots.visibleCount());
-    assert.equal(visible, 6, 'every open plot is on the screen (the lemmas stay folded)');
+    const points = await plotPoints(page, 'plot-heading');
+    const visible = (await plotsSay(page)).filter((p) => p.onScreen).length;
+    assert.equal(visible, 6, `every open plot is on the screen (the lemmas stay folded): ${JSON.stringify(await plotsSay(page))}`);
     // The same with a comparison over the whole window: every plot then draws its series too.
     await page.click('#cmp-unquantized');
     await page.waitForSelector('#cmp-table:not([hidden])');
-    const tSet = await page.evaluate(() => window.__usv.buffer.lastT());
+    const tSet = await simTime(page);
     await page.selectOption('#time-scale', '10');
-    await page.waitForFunction((t) => window.__usv.buffer.lastT() > t + 62, tSet, { timeout: 20000 });
+    await page.waitForFunction((t) => Number(document.getElementById('sim-time').textContent) > t + 62, tSet, { timeout: 20000 });
     await page.selectOption('#time-scale', '1');
     await sleep(500);
     const compared = await measure();
@@ -304,7 +320,8 @@ describe('dashboard', () => {
       with_comparison: { main_thread_busy: compared.busy, redraws_per_s: compared.redraws } };
     writeFileSync(path.join(artifacts, 'dashboard-perf.json'), JSON.stringify(result, null, 2) + '\n');
     console.log('dashboard perf:', JSON.stringify(result));
-    const buffered = await page.evaluate(() => window.__usv.buffer.window(60).t.length);
+    const t = (await samples(page)).t;
+    const buffered = t.filter((x) => x >= t[t.length - 1] - 60).length;
     result.samples_in_window = buffered;
     assert.ok(buffered > 10000, `60 s of samples behind the plots (${buffered})`);
     assert.ok(points > 500, `the plots draw the window (${points} points after min/max reduction)`);
@@ -324,11 +341,16 @@ describe('dashboard', () => {
     const dir = mkdtempSync(path.join(os.tmpdir(), 'usv-ship-'));
     const scene = { psi: 30, psi_d: 41, rudder: 12, rudder_command: 12, rudder_limit: 35, r: 3,
       trail: [18, 19.5, 21, 22.5, 24, 25.5, 27, 28.5, 30] };
+    // The scene goes in as a user's scene file, through the ship panel's file input.
+    await page.click('.scene-picker summary');
     const canvasPng = async (sc) => {
-      const url = await page.evaluate((s) => {
-        window.__usv.showScene(s);
-        return document.getElementById('ship').toDataURL('image/png');
-      }, sc);
+      await page.setInputFiles('#scene-file', { name: 'scene.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(sc)) });
+      // The file is read asynchronously: wait until the canvas shows every key of it.
+      await page.waitForFunction((want) => {
+        const shown = JSON.parse(document.getElementById('ship').dataset.scene || '{}');
+        return Object.entries(want).every(([k, v]) => JSON.stringify(shown[k]) === JSON.stringify(v)) && (!shown.ghost || want.ghost);
+      }, sc, { timeout: 5000 });
+      const url = await page.evaluate(() => document.getElementById('ship').toDataURL('image/png'));
       return Buffer.from(url.slice(url.indexOf(',') + 1), 'base64');
     };
     // Pixels beyond the tolerance between the canvas drawing of `drawn` and
@@ -372,8 +394,14 @@ describe('dashboard', () => {
       assert.ok(ghostMissing > SHIP_MAX_FRACTION, `a missing ghost differs in only ${ghostMissing}`);
       assert.ok(ghostHeading > SHIP_MAX_FRACTION, `2 degrees of ghost heading differ in only ${ghostHeading}`);
       assert.ok(ghostRudder > SHIP_MAX_FRACTION, `2 degrees of ghost rudder differ in only ${ghostRudder}`);
+      // A bad scene file is refused with its reason and the ship shown stays.
+      await page.setInputFiles('#scene-file', { name: 'bad.json', mimeType: 'application/json', buffer: Buffer.from('{"psi": 1, "heading": 2}') });
+      await page.waitForFunction(() => /bad\.json: 'heading' is not a scene key/.test(document.getElementById('scene-error').textContent));
+      assert.equal((await shownScene(page)).psi, scene.psi);
       // Back to the live ship.
-      await page.evaluate(() => window.__usv.showScene(null));
+      await page.click('#scene-live');
+      await page.waitForFunction((psi) => JSON.parse(document.getElementById('ship').dataset.scene).psi !== psi, scene.psi);
+      assert.ok(await page.isHidden('#scene-live'));
       assert.deepEqual(errors, []);
     } finally {
       if (process.env.USV_KEEP_SHIP_DIR) console.log('ship files kept in', dir);
@@ -382,65 +410,73 @@ describe('dashboard', () => {
     }
   });
 
-  it('the comparison: its series join every plot, its ghost the ship, and the table equals the stream', async () => {
+  it('the comparison: its series join every plot, its ghost the ship, and the table equals the server\'s numbers', async () => {
     const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 2600 });
-    await page.waitForFunction(() => window.__usv.buffer.length > 100);
-    const series = () => page.evaluate(() => window.__usv.plots.seriesNames());
+    await page.waitForFunction(() => Number(document.getElementById('plot-heading').dataset.points) > 100);
+    const series = () => plotsSay(page);
     for (const c of await series()) assert.ok(!c.cols.some((n) => n.startsWith('cmp_')), `${c.id} has no comparison yet`);
     assert.ok(await page.isHidden('#cmp-table'));
     const legendsBefore = await page.locator('.u-legend .u-series').count();
 
     await page.click('#cmp-unquantized');
-    await page.waitForFunction(() => {
-      const s = window.__usv;
-      return !document.getElementById('cmp-table').hidden && s.lastScene && s.lastScene.ghost && s.buffer.length;
-    }, null, { timeout: 5000 });
+    await page.waitForFunction(() => !document.getElementById('cmp-table').hidden &&
+      JSON.parse(document.getElementById('ship').dataset.scene || '{}').ghost, null, { timeout: 5000 });
     for (const c of await series()) {
       const cmp = c.cols.filter((n) => n.startsWith('cmp_'));
       assert.ok(cmp.length > 0, `${c.id} draws the comparison`);
       for (const n of cmp) assert.ok(c.cols.includes(n.slice(4)), `${n} beside its main series`);
     }
     assert.ok((await page.locator('.u-legend .u-series').count()) > legendsBefore, 'with legend entries of their own');
+    assert.match(await page.getAttribute('#ship', 'aria-label'), /the comparison ship: heading -?\d+\.\d°/);
     // The ghost is the comparison at the sample the ship is drawn at; unquantized, its Q(psi) is its psi.
-    const ghost = await page.evaluate(() => {
-      const b = window.__usv.buffer, scene = window.__usv.lastScene;
-      let j = b.end - 1;
-      while (j > b.start && b.cols.psi[j] !== scene.psi) j--;
-      return { scene: scene.ghost, psi: b.cols.cmp_psi[j], q: b.cols.cmp_q_psi[j], u: b.cols.cmp_u[j] };
-    });
-    assert.equal(ghost.scene.psi, ghost.psi);
-    assert.equal(ghost.scene.rudder, ghost.u);
-    assert.equal(ghost.q, ghost.psi);
+    const drawn = await shownScene(page);
+    const cols = await samples(page);
+    const j = cols.psi.lastIndexOf(drawn.psi);
+    assert.ok(j >= 0, 'the drawn sample is among the exported ones');
+    assert.equal(drawn.ghost.psi, cols.cmp_psi[j]);
+    assert.equal(drawn.ghost.rudder, cols.cmp_u[j]);
+    assert.equal(cols.cmp_q_psi[j], cols.cmp_psi[j]);
     assert.deepEqual((await getSession(await sessionId(page))).comparison.overrides, { chi: 0 });
 
-    // The table, read in the same task as the stream event that wrote it.
-    const read = await page.evaluate(() => new Promise((resolve) => {
-      window.__usv.es.addEventListener('message', (e) => {
-        const ev = JSON.parse(e.data);
-        const rows = [...document.querySelectorAll('#cmp-rows tr')].map((tr) => ({
-          key: tr.dataset.metric, cells: [...tr.querySelectorAll('td')].map((td) => td.textContent) }));
-        resolve({ main: ev.metrics, cmp: ev.comparison.metrics, rows });
-      }, { once: true });
-    }));
-    assert.ok(read.rows.length >= 14);
-    for (const { key, cells } of read.rows) {
+    // The table against the server's own numbers: paused, the run holds still,
+    // and the table shows the last event's metrics, which are the session's.
+    await page.click('#btn-pause');
+    await page.waitForFunction(() => document.getElementById('status').textContent === 'paused');
+    const tableRows = () => page.evaluate(() => [...document.querySelectorAll('#cmp-rows tr')].map((tr) => ({
+      key: tr.dataset.metric, cells: [...tr.querySelectorAll('td')].map((td) => td.textContent) })));
+    const close = (x, y) => Math.abs(x - y) <= 5e-4 * Math.max(Math.abs(y), 1e-12);  // 4 significant digits
+    const mismatches = (rows, main, cmp) => rows.flatMap(({ key, cells }) => {
       const settled = ['rms_heading_error', 'max_abs_heading_error', 'max_abs_tau'].includes(key);
-      if (settled && !read.main.error_samples) { assert.equal(cells[0], '–', key); continue; }
+      if (settled && !main.error_samples) return cells[0] === '–' ? [] : [`${key}: ${cells[0]} before the settling time`];
       const [m, c, d] = cells.map(Number);
-      const close = (x, y) => Math.abs(x - y) <= 5e-4 * Math.max(Math.abs(y), 1e-12);  // 4 significant digits
-      assert.ok(close(m, read.main[key]), `${key}: main ${cells[0]} vs the stream's ${read.main[key]}`);
-      assert.ok(close(c, read.cmp[key]), `${key}: comparison ${cells[1]} vs the stream's ${read.cmp[key]}`);
-      assert.ok(close(d, read.cmp[key] - read.main[key]), `${key}: difference ${cells[2]}`);
-      if (Number.isInteger(read.main[key])) assert.equal(m, read.main[key], key);
+      const bad = [];
+      if (!close(m, main[key])) bad.push(`${key}: main ${cells[0]} vs the server's ${main[key]}`);
+      if (!close(c, cmp[key])) bad.push(`${key}: comparison ${cells[1]} vs the server's ${cmp[key]}`);
+      if (!close(d, cmp[key] - main[key])) bad.push(`${key}: difference ${cells[2]}`);
+      if (Number.isInteger(main[key]) && m !== main[key]) bad.push(`${key}: ${m} is not the whole ${main[key]}`);
+      return bad;
+    });
+    // The pause's last event may still be on its way: the table has a second to agree.
+    let read, bad;
+    for (const stop = Date.now() + 3000; ;) {
+      const detail = await getSession(await sessionId(page));
+      read = { rows: await tableRows(), main: detail.metrics, cmp: detail.comparison.metrics };
+      bad = mismatches(read.rows, read.main, read.cmp);
+      if (!bad.length || Date.now() > stop) break;
+      await sleep(100);
     }
+    assert.ok(read.rows.length >= 14);
+    assert.deepEqual(bad, []);
+    await page.click('#btn-pause');  // resume
+    await page.waitForFunction(() => document.getElementById('status').textContent === 'running');
     const q = read.rows.find((r) => r.key === 'executions_q_tau').cells.map(Number);
     assert.ok(q[1] < q[0], 'unquantized, the comparison executes the rudder less often');
 
     // One control hides and shows every comparison series.
     await page.uncheck('#cmp-show');
-    for (const c of await series()) c.cols.forEach((n, i) => { if (n.startsWith('cmp_')) assert.equal(c.shown[i], false, n); });
+    for (const c of await series()) for (const n of c.cols) if (n.startsWith('cmp_')) assert.ok(!c.shown.includes(n), `${n} hidden`);
     await page.check('#cmp-show');
-    for (const c of await series()) c.cols.forEach((n, i) => { if (n.startsWith('cmp_') && n !== 'cmp_tau_bar') assert.equal(c.shown[i], true, n); });
+    for (const c of await series()) for (const n of c.cols) if (n.startsWith('cmp_') && n !== 'cmp_tau_bar') assert.ok(c.shown.includes(n), `${n} shown`);
 
     // Swap: the unquantized ship becomes the main one.
     await page.click('#cmp-swap');
@@ -465,13 +501,13 @@ describe('dashboard', () => {
     await owner.waitForSelector('#cmp-table:not([hidden])');
     const id = await sessionId(owner);
     const { page, errors } = await openPage(`${base}/?session=${id}`);
-    await page.waitForFunction(() => window.__usv.lastScene && window.__usv.lastScene.ghost, null, { timeout: 5000 });
+    await page.waitForFunction(() => JSON.parse(document.getElementById('ship').dataset.scene || '{}').ghost, null, { timeout: 5000 });
     assert.match(await page.textContent('#cmp-status'), /where chi_psi = 0\.001, chi_r = 0\.001, chi_tau = 0\.001\./);
     for (const sel of ['#cmp-unquantized', '#cmp-half', '#cmp-swap', '#cmp-remove', '#cmp-epsilon-value']) {
       assert.ok(await page.isDisabled(sel), `${sel} is disabled`);
     }
     assert.ok(await page.isVisible('#cmp-table'));
-    assert.ok((await page.evaluate(() => window.__usv.plots.seriesNames()))[0].cols.includes('cmp_psi'));
+    assert.ok((await plotsSay(page))[0].cols.includes('cmp_psi'));
     assert.deepEqual(errors, []);
     await page.close();
     await owner.close();
@@ -480,9 +516,11 @@ describe('dashboard', () => {
   it('reproduces scenario 1: the figures are drawn and the table is the API\'s numbers', async () => {
     const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 1400 });
     await page.click('#paper-1');
-    await page.waitForFunction(() => window.__usv.paper.summaries, null, { timeout: 20000 });
+    await page.waitForFunction(() => /done/.test(document.getElementById('paper-status').textContent), null, { timeout: 20000 });
     assert.ok(await page.isVisible('#paper-figures'));
-    const points = await page.evaluate(() => Object.fromEntries(Object.entries(window.__usv.paper.charts).map(([k, c]) => [k, c.data[0].length])));
+    const points = await page.evaluate(() => Object.fromEntries(['heading', 'error', 'eso', 'rudder'].map((k) =>
+      [k, Number(document.getElementById(`paper-plot-${k}`).dataset.points)])));
+    assert.equal(Object.keys(points).length, 4);
     for (const [name, n] of Object.entries(points)) assert.ok(n > 1000, `figure ${name} is drawn (${n} points)`);
     const table = await page.evaluate(() => [...document.querySelectorAll('#paper-rows tr')].map((tr) => ({
       id: tr.dataset.case, cells: [...tr.querySelectorAll('td')].map((td) => td.textContent) })));
@@ -519,18 +557,27 @@ describe('dashboard', () => {
     await page.fill('#sw-count', '8');
     await page.selectOption('#sw-x', 'executions_q_tau');
     await page.click('#sw-run');
-    await page.waitForFunction(() => window.__usv.sweep.status === 'done' && window.__usv.sweep.chart, null, { timeout: 30000 });
-    const sweep = await page.evaluate(() => ({ id: window.__usv.sweep.id, order: window.__usv.sweep.order, rows: window.__usv.sweep.rows.length }));
-    assert.equal(sweep.rows, 8);
-    assert.ok(sweep.order.filter((i) => i >= 0).length >= 7, 'the runs are on the plot');
-    const api = await (await fetch(`${base}/api/sweeps/${sweep.id}`)).json();
+    await page.waitForFunction(() => /8 of 8 runs done/.test(document.getElementById('sw-status').textContent), null, { timeout: 30000 });
+    await page.waitForSelector('#sw-runs-box:not([hidden])');
+    // The sweep's id, from its CSV link.
+    const id = (await page.getAttribute('#sw-csv', 'href')).match(/\/api\/sweeps\/([0-9a-f]+)\?format=csv/)[1];
+    await page.waitForFunction(() => document.querySelectorAll('#sw-runs-rows tr[data-x]').length >= 7);
+    const runs = await page.evaluate(() => [...document.querySelectorAll('#sw-runs-rows tr')].map((tr) => ({
+      n: Number(tr.dataset.run), drawn: 'x' in tr.dataset, x: Number(tr.dataset.x), y: Number(tr.dataset.y) })));
+    assert.equal(runs.length, 8);
+    assert.ok(runs.filter((r) => r.drawn).length >= 7, 'the runs are on the plot');
+    const api = await (await fetch(`${base}/api/sweeps/${id}`)).json();
     assert.equal(api.status, 'done');
     assert.equal(api.rows.length, 8);
-    // Where a run is drawn, in page pixels.
-    const at = (n) => page.evaluate((k) => {
-      const s = window.__usv.sweep, u = s.chart, idx = s.order.indexOf(k), r = u.over.getBoundingClientRect();
-      return { x: r.left + u.valToPos(u.data[0][idx], 'x'), y: r.top + u.valToPos(u.data[1][idx], 'y'), chi: s.rows[k][0] };
-    }, n);
+    const csv = await (await fetch(`${base}${await page.getAttribute('#sw-csv', 'href')}`)).text();
+    assert.equal(csv.trim().split('\n').length, 9, 'the CSV link answers the 8 runs and a header');
+    // Where a run is drawn, in page pixels (the table says where in the plot area), and its chi from the API.
+    const chiOf = (k) => api.rows[k][api.columns.indexOf('chi')];
+    const at = async (k) => {
+      const r = await page.locator('#sw-scatter .u-over').boundingBox(), run = runs.find((x) => x.n === k);
+      assert.ok(run.drawn, `run ${k} is drawn`);
+      return { x: r.x + run.x, y: r.y + run.y, chi: chiOf(k) };
+    };
     const target = await at(5);
     await page.mouse.move(target.x, target.y);
     await page.mouse.click(target.x, target.y);
@@ -546,6 +593,10 @@ describe('dashboard', () => {
       return q.has('compare') && JSON.parse(q.get('compare')).chi === chi;
     }, other.chi, { timeout: 5000 });
     assert.equal(linked(page).chi, String(target.chi), 'the live run keeps its setting');
+    // The table's own button loads a run too (without a pointer).
+    await page.click('#sw-runs-box summary');
+    await page.click('#sw-runs-rows tr[data-run="7"] button:text("Load")');
+    await linkSays(page, 'chi', chiOf(7));
     await page.screenshot({ path: path.join(artifacts, 'dashboard-tradeoff.png'), fullPage: true });
     assert.deepEqual(errors, []);
     await page.close();
@@ -555,10 +606,10 @@ describe('dashboard', () => {
     const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 1400 });
     await page.fill('#sw-count', '3000');
     await page.click('#sw-run');
-    await page.waitForFunction(() => window.__usv.sweep.done > 0, null, { timeout: 20000 });
+    await page.waitForFunction(() => document.getElementById('sw-progress').value > 0, null, { timeout: 20000 });
     await page.click('#sw-cancel');
-    await page.waitForFunction(() => window.__usv.sweep.status === 'cancelled', null, { timeout: 5000 });
-    const id = await page.evaluate(() => window.__usv.sweep.id);
+    await page.waitForFunction(() => /cancelled/.test(document.getElementById('sw-status').textContent), null, { timeout: 5000 });
+    const id = (await page.getAttribute('#sw-csv', 'href')).match(/\/api\/sweeps\/([0-9a-f]+)/)[1];
     const first = await (await fetch(`${base}/api/sweeps/${id}`)).json();
     assert.equal(first.status, 'cancelled');
     assert.ok(first.done < 3000);
