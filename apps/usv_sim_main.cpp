@@ -238,7 +238,12 @@ int main(int argc, char** argv) {
   }
 
   std::string buffer;
-  if (!csv_path.empty()) buffer = io::csv_header(compare.has_value());
+  // The receivers' columns when either loop's link is not ideal.
+  const bool with_link = !experiment_path.empty()
+                             ? usv::link_active(experiment.params) ||
+                                   (experiment.compare && usv::link_active(experiment.compare->apply(experiment.params)))
+                             : usv::link_active(args.params) || (compare && usv::link_active(compare->apply(args.params)));
+  if (!csv_path.empty()) buffer = io::csv_header(compare.has_value(), with_link);
   auto flush_if_large = [&] {
     if (buffer.size() > (1u << 20)) {
       csv.stream().write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
@@ -254,16 +259,16 @@ int main(int argc, char** argv) {
     // The CSV has comparison columns when the experiment ever holds a comparison.
     bool any_cmp = experiment.compare.has_value();
     for (const auto& e : experiment.events) any_cmp = any_cmp || e.kind == usv::EventKind::kCompareSet;
-    if (rows) buffer = io::csv_header(any_cmp);
+    if (rows) buffer = io::csv_header(any_cmp, with_link);
     long long n = 0;
     const usv::ReplayResult r = usv::replay(experiment, [&](const usv::Sample& s, const usv::Sample* c, int, const Params& p,
                                                              const Params* cp) {
       summary_params = p;
       if (!rows || n++ % every != 0) return;
       if (any_cmp) {
-        io::append_csv_row(buffer, s, p, c, cp != nullptr ? *cp : p);
+        io::append_csv_row(buffer, s, p, c, cp != nullptr ? *cp : p, with_link);
       } else {
-        io::append_csv_row(buffer, s, p);
+        io::append_csv_row(buffer, s, p, with_link);
       }
       flush_if_large();
     });
@@ -275,7 +280,7 @@ int main(int argc, char** argv) {
     const usv::ComparedResult r =
         usv::run(args.params, *compare, [&](const usv::Sample& s, const usv::Sample* c) {
           if (!rows || s.k % every != 0) return;
-          io::append_csv_row(buffer, s, args.params, c, cmp_params);
+          io::append_csv_row(buffer, s, args.params, c, cmp_params, with_link);
           flush_if_large();
         });
     result = r.main;
@@ -283,7 +288,7 @@ int main(int argc, char** argv) {
   } else {
     result = usv::run(args.params, [&](const usv::Sample& s) {
       if (!rows || s.k % every != 0) return;
-      io::append_csv_row(buffer, s, args.params);
+      io::append_csv_row(buffer, s, args.params, with_link);
       flush_if_large();
     });
   }

@@ -99,6 +99,29 @@ void BM_SampleLibrary(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// The library with every link feature on, on every channel (docs/MODEL.md,
+// section 14): delay, jitter, bursty loss and a budget that binds on Q(tau).
+// The goal: at most 1.3x BM_SampleLibrary.
+void BM_SampleLibraryLink(benchmark::State& state) {
+  usv::Params p;
+  p.delay = p.delay_psi = p.delay_r = p.delay_tau = 2;
+  p.jitter = p.jitter_psi = p.jitter_r = p.jitter_tau = 2;
+  p.loss = p.loss_psi = p.loss_r = p.loss_tau = 0.05;
+  p.burst = p.burst_psi = p.burst_r = p.burst_tau = 3;
+  p.budget = p.budget_psi = p.budget_r = p.budget_tau = 15000;
+  for (auto _ : state) {
+    auto sim = std::make_unique<usv::Simulation>(p);
+    for (long long k = 0; k < kSamples; ++k) sim->step();
+    benchmark::DoNotOptimize(sim->sample().psi);
+    benchmark::DoNotOptimize(sim->metrics().link_channels[2].not_sent_budget);
+  }
+  if (usv::Simulation(p).status() != usv::RunStatus::kRunning) state.SkipWithError("the link's setting diverged");
+  state.SetItemsProcessed(state.iterations() * kSamples);
+  state.counters["ns_per_sample"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kSamples),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 // The main loop and the default comparison (chi = 0) in lockstep, as a
 // session with a comparison steps them: ns per sample of the pair.
 void BM_SampleLockstep(benchmark::State& state) {
@@ -119,6 +142,7 @@ void BM_SampleLockstep(benchmark::State& state) {
 
 BENCHMARK(BM_SampleHandLoop)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SampleLibrary)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SampleLibraryLink)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SampleLockstep)->Unit(benchmark::kMillisecond);
 
 }  // namespace

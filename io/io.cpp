@@ -138,9 +138,14 @@ json param_to_json(const Params& p, const ParamSpec& spec) {
   return spec.get(p);
 }
 
+// The link's keys only when the link is on: the ideal link's outputs stay
+// as they were before it existed (docs/MODEL.md, section 14).
 json params_to_json(const Params& p) {
   json j = json::object();
-  for (const ParamSpec& spec : param_table()) j[std::string(spec.key)] = param_to_json(p, spec);
+  const bool link = link_active(p);
+  for (const ParamSpec& spec : param_table()) {
+    if (link || !is_link_key(spec.key)) j[std::string(spec.key)] = param_to_json(p, spec);
+  }
   return j;
 }
 
@@ -214,8 +219,35 @@ const std::vector<SummaryKey>& summary_keys() {
 
 // What each channel costs in bits (docs/MODEL.md, section 9) is among them:
 // totals, per second over the run, and over its last second.
+json link_to_json(const Metrics& m) {
+  json j = json::object();
+  for (std::size_t c = 0; c < kMetricChannels.size(); ++c) {
+    const LinkStats& l = m.link_channels[c];
+    const double n = l.samples > 0 ? static_cast<double>(l.samples) : 1.0;
+    j[std::string(kMetricChannels[c].suffix)] = {
+        {"sent", l.sent},
+        {"lost", l.lost},
+        {"not_sent_budget", l.not_sent_budget},
+        {"stale", l.stale},
+        {"delivered", l.delivered},
+        {"bits_sent", l.bits_sent},
+        {"bits_per_s", m.duration_s > 0 ? static_cast<double>(l.bits_sent) / m.duration_s : 0.0},
+        {"mean_abs_gap", l.sum_abs_gap / n},
+        {"max_abs_gap", l.max_abs_gap},
+        {"mean_samples_since_agreed", static_cast<double>(l.sum_age) / n},
+        {"max_samples_since_agreed", l.max_age}};
+  }
+  return j;
+}
+
+// And, when the link is not ideal, what it did (docs/MODEL.md, section 14).
 void metrics_into(json::object_t& o, const Metrics& m) {
   for (const SummaryKey& k : summary_keys()) slot(o, k.key) = metric_value(*k.column, m, k.channel);
+  if (m.link) {
+    slot(o, "link") = link_to_json(m);
+  } else if (const auto it = o.find("link"); it != o.end()) {
+    o.erase(it);
+  }
 }
 
 json metrics_table_to_json() {
@@ -290,44 +322,49 @@ json sample_to_json(const Sample& s, const Params& p) {
 
 namespace {
 
-void append_fields(std::string& out, const Sample& s, const Params& p) {
+void append_fields(std::string& out, const Sample& s, const Params& p, bool with_link) {
   bool first = true;
   for (const SampleColumn& c : kSampleColumns) {
     if (!first) out += ',';
     first = false;
     out += format_number(c.value(s, p));
   }
+  if (!with_link) return;
+  for (const SampleColumn& c : kLinkColumns) out.append(",").append(format_number(c.value(s, p)));
 }
 
-void append_names(std::string& out, std::string_view prefix) {
+void append_names(std::string& out, std::string_view prefix, bool with_link) {
   for (const SampleColumn& c : kSampleColumns) {
     if (!out.empty()) out += ',';
     out.append(prefix).append(c.name);
   }
+  if (!with_link) return;
+  for (const SampleColumn& c : kLinkColumns) out.append(",").append(prefix).append(c.name);
 }
 
 }  // namespace
 
-void append_csv_row(std::string& out, const Sample& s, const Params& p) {
-  append_fields(out, s, p);
+void append_csv_row(std::string& out, const Sample& s, const Params& p, bool with_link) {
+  append_fields(out, s, p, with_link);
   out += '\n';
 }
 
-void append_csv_row(std::string& out, const Sample& s, const Params& p, const Sample* cmp, const Params& cmp_p) {
-  append_fields(out, s, p);
+void append_csv_row(std::string& out, const Sample& s, const Params& p, const Sample* cmp, const Params& cmp_p,
+                    bool with_link) {
+  append_fields(out, s, p, with_link);
   out += ',';
   if (cmp != nullptr) {
-    append_fields(out, *cmp, cmp_p);
-  } else {
-    out.append(kSampleColumns.size() - 1, ',');  // the comparison has diverged: empty fields
+    append_fields(out, *cmp, cmp_p, with_link);
+  } else {  // the comparison has diverged: empty fields
+    out.append(kSampleColumns.size() - 1 + (with_link ? kLinkColumns.size() : 0), ',');
   }
   out += '\n';
 }
 
-std::string csv_header(bool with_comparison) {
+std::string csv_header(bool with_comparison, bool with_link) {
   std::string h;
-  append_names(h, "");
-  if (with_comparison) append_names(h, kComparisonPrefix);
+  append_names(h, "", with_link);
+  if (with_comparison) append_names(h, kComparisonPrefix, with_link);
   return h + '\n';
 }
 

@@ -104,9 +104,15 @@ json sample_to_json(const Sample& s, const Params& p);
 // CSV of the sample-column table: the header line and one row a sample.
 // With a comparison, its columns follow, each name with kComparisonPrefix,
 // and a row whose comparison has diverged leaves them empty (cmp null).
-std::string csv_header(bool with_comparison = false);
-void append_csv_row(std::string& out, const Sample& s, const Params& p);
-void append_csv_row(std::string& out, const Sample& s, const Params& p, const Sample* cmp, const Params& cmp_p);
+// with_link: the receivers' columns (kLinkColumns) after each block's, for
+// a run whose link is not ideal (docs/MODEL.md, section 14).
+std::string csv_header(bool with_comparison = false, bool with_link = false);
+void append_csv_row(std::string& out, const Sample& s, const Params& p, bool with_link = false);
+void append_csv_row(std::string& out, const Sample& s, const Params& p, const Sample* cmp, const Params& cmp_p,
+                    bool with_link = false);
+// What each channel's link did (sent, lost, ... per channel): a summary's
+// "link" object, present only when the link is not ideal.
+json link_to_json(const Metrics& m);
 
 // A sweep's table (the CLI's CSV, the server's sweep results): one row a run,
 // the swept keys' values, then the run's metrics (and, with a comparison, the

@@ -5,6 +5,7 @@ add_library(usv_sim
   sweep.cpp
   experiment.cpp
   metrics.cpp
+  link.cpp
   simulation.cpp
   lyapunov.cpp
   sensitivity.cpp)

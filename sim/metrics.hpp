@@ -9,6 +9,7 @@
 
 #include "sim/blocks.hpp"
 #include "sim/lemma2.hpp"
+#include "sim/link.hpp"
 #include "sim/params.hpp"
 #include "sim/sample.hpp"
 
@@ -62,6 +63,10 @@ struct Metrics {
   double f_star = 0;
   double eso_error_max = 0;
   double lemma2_bound = 0;
+  // The link's counts per channel (psi, r, tau), when it is not ideal
+  // (docs/MODEL.md, section 14).
+  bool link = false;
+  std::array<LinkStats, 3> link_channels{};
 };
 
 class MetricsAccumulator {

@@ -29,6 +29,26 @@ constexpr std::array<std::string_view, 2> kEsoInputNames = {"tau", "q_tau"};
 
 constexpr std::array<std::string_view, 3> kChiChannels = {"chi_psi", "chi_r", "chi_tau"};
 
+// A link key for all three channels at once, like chi: sets m_psi, m_r, m_tau.
+#define USV_ALL_CHANNELS(m, unit, lo, hi, step, live, doc)                                          \
+  ParamSpec {                                                                                       \
+    #m, unit, doc, ParamType::kReal, lo, hi, step, Params{}.m, live, {}, k_##m##_channels,          \
+        [](const Params& p) { return p.m; },                                                        \
+        [](Params& p, double v) { p.m = p.m##_psi = p.m##_r = p.m##_tau = v; }                      \
+  }
+// The four rows of a link key: for all channels, then one per channel
+// (documented as head "Q(psi)" tail, ...). All live (section 14).
+#define USV_LINK_ROWS(m, unit, lo, hi, step, doc_all, head, tail)                       \
+  USV_ALL_CHANNELS(m, unit, lo, hi, step, kLive, doc_all),                              \
+      USV_REAL(m##_psi, unit, lo, hi, step, kLive, head "Q(psi)" tail),                 \
+      USV_REAL(m##_r, unit, lo, hi, step, kLive, head "Q(r)" tail),                     \
+      USV_REAL(m##_tau, unit, lo, hi, step, kLive, head "Q(tau)" tail)
+constexpr std::array<std::string_view, 3> k_delay_channels = {"delay_psi", "delay_r", "delay_tau"};
+constexpr std::array<std::string_view, 3> k_jitter_channels = {"jitter_psi", "jitter_r", "jitter_tau"};
+constexpr std::array<std::string_view, 3> k_loss_channels = {"loss_psi", "loss_r", "loss_tau"};
+constexpr std::array<std::string_view, 3> k_burst_channels = {"burst_psi", "burst_r", "burst_tau"};
+constexpr std::array<std::string_view, 3> k_budget_channels = {"budget_psi", "budget_r", "budget_tau"};
+
 constexpr bool kLive = true;
 constexpr bool kOnReset = false;
 
@@ -84,9 +104,29 @@ const std::array kTable = {
     USV_CHOICE(eso_input, EsoInput, kEsoInputNames, kLive,
                "Command fed to the ESO's b*tau term: tau as printed in eq. (17), or the "
                "applied Q(tau)."),
+    // The link (docs/MODEL.md, section 14): beyond the paper, off by default.
+    USV_LINK_ROWS(delay, "samples", 0.0, 10000.0, 1.0,
+                  "Delay of every channel's messages, in whole samples (sets delay_psi, delay_r, delay_tau).",
+                  "Delay of the ", " channel's messages, in whole samples."),
+    USV_LINK_ROWS(jitter, "samples", 0.0, 10000.0, 1.0,
+                  "Extra random delay of each message, 0 to jitter whole samples, on every channel.",
+                  "Extra random delay of each ", " message, 0 to jitter whole samples."),
+    USV_LINK_ROWS(loss, "", 0.0, 0.99, 0.01, "Probability that a message is lost, on every channel.",
+                  "Probability that a ", " message is lost."),
+    USV_LINK_ROWS(burst, "messages", 0.0, 1000.0, 1.0,
+                  "Mean length of a burst of losses (a two-state chain); 1 or less: independent losses. Every channel.",
+                  "Mean length of a burst of ", " losses; 1 or less: independent losses."),
+    USV_LINK_ROWS(budget, "bit/s", 0.0, 1e9, 100.0,
+                  "Bit budget of every channel (a token bucket under the fixed-length code); 0: unlimited.",
+                  "Bit budget of the ", " channel (a token bucket); 0: unlimited."),
+    USV_REAL(link_seed, "", 0.0, 9007199254740991.0, 1.0, kOnReset,
+             "Seed of the links' random losses and jitter (whole number): channel psi uses link_seed, r "
+             "link_seed + 1, tau link_seed + 2."),
 };
 
 #undef USV_REAL
+#undef USV_ALL_CHANNELS
+#undef USV_LINK_ROWS
 #undef USV_CHOICE
 
 }  // namespace
@@ -212,6 +252,25 @@ std::vector<ParamError> validate(const Params& p) {
   }
   if (p.duration / p.dt > 1e9) {
     fail("duration", "duration/dt is more than 1e9 samples: shorten the run or raise dt.");
+  }
+  // The link: whole samples and a seed, and a burst chain that exists
+  // (p_gb = loss / (burst (1 - loss)) at most 1, docs/MODEL.md section 14).
+  for (const ParamSpec& spec : kTable) {
+    const bool whole = spec.key.starts_with("delay") || spec.key.starts_with("jitter") || spec.key == "link_seed";
+    if (whole && spec.get(p) != std::floor(spec.get(p))) {
+      fail(spec.key, std::string(spec.key) + " = " + format_number(spec.get(p)) + " must be a whole number.");
+    }
+  }
+  const std::pair<std::string_view, std::pair<double, double>> chains[] = {
+      {"psi", {p.loss_psi, p.burst_psi}}, {"r", {p.loss_r, p.burst_r}}, {"tau", {p.loss_tau, p.burst_tau}}};
+  for (const auto& [channel, lb] : chains) {
+    const auto [loss, burst] = lb;
+    if (burst > 1 && loss > burst / (1 + burst)) {
+      const std::string key = "loss_" + std::string(channel);
+      fail(key, key + " = " + format_number(loss) + " with burst_" + std::string(channel) + " = " + format_number(burst) +
+                    ": bursts that long cannot lose more than burst / (1 + burst) = " +
+                    format_number(burst / (1 + burst)) + " of the messages. Lower the loss or lengthen the bursts.");
+    }
   }
   return errors;
 }

@@ -52,6 +52,17 @@ struct Params {
   double rudder_limit = 0.0;       // |u| <= this, deg; 0 = off
   double rudder_rate_limit = 0.0;  // |du/dt| <= this, deg/s; 0 = off
   EsoInput eso_input = EsoInput::kTau;
+  // The link of each channel (docs/MODEL.md, section 14; beyond the paper):
+  // Q(psi) and Q(r) from the ship to the controller, Q(tau) back. The
+  // all-channel key (delay, ...) is the value last set for all three at
+  // once, like chi; the link uses the per-channel values. All 0: the ideal
+  // link of the paper.
+  double delay = 0, delay_psi = 0, delay_r = 0, delay_tau = 0;     // whole samples
+  double jitter = 0, jitter_psi = 0, jitter_r = 0, jitter_tau = 0;  // whole samples
+  double loss = 0, loss_psi = 0, loss_r = 0, loss_tau = 0;          // probability a message is lost
+  double burst = 0, burst_psi = 0, burst_r = 0, burst_tau = 0;      // mean loss-burst length; <= 1: independent
+  double budget = 0, budget_psi = 0, budget_r = 0, budget_tau = 0;  // bit/s; 0 = unlimited
+  double link_seed = 0;  // seeds the three channels' generators (whole number)
 
   bool operator==(const Params&) const = default;
 };

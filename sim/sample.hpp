@@ -38,6 +38,10 @@ struct Sample {
   double tau_observer = 0;        // -sigma_hat / b
   double tau_filter = 0;          // alpha' / b
   double tau_damping = 0;         // -c2 eta2 / b
+  // What each channel's receiver holds (docs/MODEL.md, section 14): with the
+  // ideal link, the quantized values themselves. The controller computes with
+  // rx_psi and rx_r, the ship applies rx_tau.
+  double rx_psi = 0, rx_r = 0, rx_tau = 0;
 };
 
 // The lemmas' quantities at one sample (docs/MODEL.md, section 10). The two
@@ -131,6 +135,15 @@ inline constexpr std::array kSampleColumns = {
     SampleColumn{"xbar2_gap_bound", "deg/s", "c₁χψ/2", "Lemma 3: its bound c1 chi_psi / 2 (eqs. 35-36)", nullptr,
                  kStreamed, xbar2_gap_bound},
     SampleColumn{"heading_error", "deg", "ψ − ψd", "tracking error psi - x1d", nullptr, kCsvOnly, heading_error},
+};
+
+// What the receivers hold (docs/MODEL.md, section 14): in the CSV only when
+// the link is not ideal (on the ideal link they repeat Q(psi), Q(r), Q(tau)).
+inline constexpr std::array kLinkColumns = {
+    SampleColumn{"rx_psi", "deg", "Q(ψ) held", "Q(psi) as the controller's receiver holds it", &Sample::rx_psi,
+                 kCsvOnly},
+    SampleColumn{"rx_r", "deg/s", "Q(r) held", "Q(r) as the controller's receiver holds it", &Sample::rx_r, kCsvOnly},
+    SampleColumn{"rx_tau", "deg", "Q(τ) held", "Q(tau) as the ship's receiver holds it", &Sample::rx_tau, kCsvOnly},
 };
 
 // The streamed columns, in table order.

@@ -90,6 +90,7 @@ std::string describe_divergence(const char* what, double value, double t) {
 
 Simulation::Simulation(const Params& params)
     : params_(params), metrics_(params.dt) {
+  link_on_ = link_active(params_);
   derive_constants();
   total_steps_ = usv::total_steps(params_);
   sample_.k = 0;
@@ -103,6 +104,7 @@ Simulation::Simulation(const Params& params)
                          ref.x1d_dot);
   compute_sample();
   u_prev_ = sample_.u;
+  uc_prev_ = uc_;
   metrics_.add(sample_, params_, model_.b);
 }
 
@@ -111,6 +113,41 @@ void Simulation::derive_constants() {
   omega_ = Disturbance::from(params_);
   gains_ = Gains::from(params_, model_.b);
   eso_gains_ = EsoGains::from(params_.epsilon);
+  link_bits_ = {fixed_bits(params_.chi_psi, kSpanPsi), fixed_bits(params_.chi_r, kSpanR),
+                fixed_bits(params_.chi_tau, kSpanTau)};
+}
+
+Metrics Simulation::metrics() const {
+  Metrics m = metrics_.result();
+  if (link_on_) {
+    m.link = true;
+    for (std::size_t c = 0; c < 3; ++c) m.link_channels[c] = link_[c].stats();
+  }
+  return m;
+}
+
+// The value channel c's receiver holds at this sample, given the sender's q
+// (section 14): the first sample starts the channel.
+double Simulation::link_step(std::size_t c, double q) {
+  if (sample_.k == 0) {
+    const auto seed = static_cast<std::uint64_t>(params_.link_seed) + c;
+    link_[c] = LinkChannel(link_settings(params_, static_cast<LinkChannelId>(c)), seed, q, link_bits_[c]);
+    return q;
+  }
+  return link_[c].step(sample_.k, q, link_bits_[c], params_.dt);
+}
+
+// The actuator's optional limits on a command (section 8), from the last
+// rudder `prev`.
+double Simulation::actuate(double command, double prev) const {
+  const Params& p = params_;
+  double u = command;
+  if (p.rudder_limit > 0) u = std::clamp(u, -p.rudder_limit, p.rudder_limit);
+  if (p.rudder_rate_limit > 0 && sample_.k > 0) {
+    const double du = p.rudder_rate_limit * p.dt;
+    u = std::clamp(u, prev - du, prev + du);
+  }
+  return u;
 }
 
 void Simulation::apply_live(const Params& params) {
@@ -118,6 +155,23 @@ void Simulation::apply_live(const Params& params) {
     if (spec.live) spec.set(params_, spec.get(params));
   }
   derive_constants();
+  // The link (section 14): a channel keeps what is on its way under its new
+  // settings; a link switched on starts at the current sample, its receivers
+  // holding what the senders hold; switched off, the receivers hold the
+  // senders' values again.
+  const bool on = link_active(params_);
+  if (on) {
+    const double q[] = {sample_.q_psi, sample_.q_r, sample_.q_tau};
+    for (std::size_t c = 0; c < 3; ++c) {
+      const LinkSettings settings = link_settings(params_, static_cast<LinkChannelId>(c));
+      if (link_on_) {
+        link_[c].set_settings(settings);
+      } else {
+        link_[c] = LinkChannel(settings, static_cast<std::uint64_t>(params_.link_seed) + c, q[c], link_bits_[c]);
+      }
+    }
+  }
+  link_on_ = on;
 }
 
 // Fills the sample's controller values from its integrated states at t_k.
@@ -141,14 +195,17 @@ void Simulation::compute_sample() {
   s.z2_bar = z2[1];
   s.sigma_hat_bar = sigma_hat[1];
 
-  // 1. Sample and quantize (eq. 3).
+  // 1. Sample and quantize (eq. 3); what the controller's receivers hold
+  //    (section 14; the quantized values themselves on the ideal link).
   s.q_psi = quantize(s.psi, p.chi_psi);
   s.q_r = quantize(s.r, p.chi_r);
+  s.rx_psi = link_on_ ? link_step(0, s.q_psi) : s.q_psi;
+  s.rx_r = link_on_ ? link_step(1, s.q_r) : s.q_r;
 
   // 2. Control (eqs. 13-18) on the quantized states, and beside it the
   //    auxiliary design (eqs. 4-12) on the true states.
-  const Pair psi_m(s.q_psi, s.psi);
-  const ControlOutput<Pair> c = control_law(gains_, ref, psi_m, Pair(s.q_r, s.r), alpha, sigma_hat);
+  const Pair psi_m(s.rx_psi, s.psi);
+  const ControlOutput<Pair> c = control_law(gains_, ref, psi_m, Pair(s.rx_r, s.r), alpha, sigma_hat);
   s.eta1 = c.eta1[0];
   s.xbar2 = c.xbar2[0];
   s.eta2 = c.eta2[0];
@@ -163,25 +220,24 @@ void Simulation::compute_sample() {
   s.tau_filter = c.alpha_dot[0] * gains_.inv_b;
   s.tau_damping = -gains_.c2 * c.eta2[0] * gains_.inv_b;
 
-  // 3. Quantize the input (eq. 3), then the actuator's optional limits.
+  // 3. Quantize the input (eq. 3); the ship's receiver (section 14), then
+  //    the actuator's optional limits (section 8).
   s.q_tau = quantize(s.tau, p.chi_tau);
-  double u = s.q_tau;
-  if (p.rudder_limit > 0) u = std::clamp(u, -p.rudder_limit, p.rudder_limit);
-  if (p.rudder_rate_limit > 0 && s.k > 0) {
-    const double du = p.rudder_rate_limit * p.dt;
-    u = std::clamp(u, u_prev_ - du, u_prev_ + du);
-  }
-  s.u = u;
+  s.rx_tau = link_on_ ? link_step(2, s.q_tau) : s.q_tau;
+  s.u = actuate(s.rx_tau, u_prev_);
+  // The observer's input stays the controller's side: with a link, its own
+  // Q(tau) through the same limits (on the ideal link that is u).
+  uc_ = link_on_ ? actuate(s.q_tau, uc_prev_) : s.u;
 
   // Held over the period: the ESO is fed b tau (or b Q(tau), option
   // eso_input), its shadow b tau_bar (eqs. 17, 11).
   store(held_.xbar2, c.xbar2);
   store(held_.y, psi_m);
-  store(held_.b_tau, model_.b * Pair(p.eso_input == EsoInput::kQTau ? u : s.tau, s.tau_bar));
+  store(held_.b_tau, model_.b * Pair(p.eso_input == EsoInput::kQTau ? uc_ : s.tau, s.tau_bar));
 
   s.omega = omega_(s.t);
   s.f = model_.f(s.r, s.omega);
-  s.f_dot = model_.f_dot(s.r, s.omega, omega_.derivative(s.t), u);
+  s.f_dot = model_.f_dot(s.r, s.omega, omega_.derivative(s.t), s.u);
 }
 
 void Simulation::step() {
@@ -215,6 +271,7 @@ void Simulation::step() {
     }
   }
   u_prev_ = s.u;
+  uc_prev_ = uc_;
   sample_.psi = plant[0];
   sample_.r = plant[1];
   for (std::size_t i = 0; i < 4; ++i) store(designs_[i], d[i]);

@@ -5,6 +5,9 @@
 //   1. sample and quantize:   Q(psi(t_k)), Q(r(t_k))                     (eq. 3)
 //   2. control:               eta1, xbar2, eta2, alpha', tau             (eqs. 13-18)
 //   3. quantize the input:    u = Q(tau) (then optional rudder limits)   (eq. 3)
+//      (with a link that is not ideal, section 14 of docs/MODEL.md, the
+//      controller computes with what its receivers hold and the ship applies
+//      the Q(tau) its receiver holds)
 //   4. advance:               plant, DSC filter and ESO together by one classic RK4
 //                             step with every sampled quantity held over [t_k, t_k+dt);
 //                             inside the stages only omega(t) varies       (eqs. 2, 16, 17)
@@ -17,6 +20,7 @@
 #include <string>
 
 #include "sim/blocks.hpp"
+#include "sim/link.hpp"
 #include "sim/metrics.hpp"
 #include "sim/params.hpp"
 #include "sim/sample.hpp"
@@ -40,7 +44,7 @@ class Simulation {
 
   const Sample& sample() const { return sample_; }
   const Params& params() const { return params_; }
-  Metrics metrics() const { return metrics_.result(); }
+  Metrics metrics() const;
   RunStatus status() const { return status_; }
   const std::string& divergence_reason() const { return reason_; }
   // Number of samples a batch run of params().duration records minus one.
@@ -52,6 +56,8 @@ class Simulation {
  private:
   void compute_sample();
   void derive_constants();
+  double link_step(std::size_t c, double q);
+  double actuate(double command, double prev) const;
 
   Params params_;
   NorrbinModel model_{};
@@ -78,6 +84,14 @@ class Simulation {
     Lanes xbar2, y, b_tau;
   } held_{};
   double u_prev_ = 0;  // last applied rudder, for the rate limit
+  // The link (docs/MODEL.md, section 14), simulated only when not ideal:
+  // channels psi, r, tau, and the bits of one message of each.
+  bool link_on_ = false;
+  std::array<LinkChannel, 3> link_{};
+  std::array<int, 3> link_bits_{};
+  // With the link, the controller's side of the rudder: its Q(tau) after the
+  // actuator's limits, for the ESO's input with eso_input = q_tau.
+  double uc_ = 0, uc_prev_ = 0;
 
   Sample sample_;
   MetricsAccumulator metrics_;

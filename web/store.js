@@ -64,7 +64,9 @@ export const onStreamEvent = (fn) => eventListeners.push(fn);
 // A session's state as the server answered it (GET, POST, PATCH, PUT,
 // control): its fields into the store, then every panel that shows them.
 export function applyAnswer(a) {
-  state.params = a.params;
+  // A key the answer leaves out is at its default (the link's keys are
+  // listed only when the link is on).
+  state.params = { ...Object.fromEntries(state.order.map((r) => [r.key, r.default])), ...a.params };
   state.sensitivity = a.sensitivity;
   state.paramsVersion = a.params_version;
   state.timeScale = a.time_scale;

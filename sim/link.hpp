@@ -1,0 +1,144 @@
+// The link of each channel (docs/MODEL.md, section 14; beyond the paper):
+// Q(psi) and Q(r) travel from the ship to the controller, Q(tau) back, each
+// over a channel that may delay, jitter, lose and ration its messages. With
+// every setting 0 the link is the paper's ideal one and is not simulated at
+// all (Simulation skips it), so the default run is unchanged to the bit.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+#include "sim/params.hpp"
+
+namespace usv {
+
+// splitmix64 (Steele, Lea and Flood 2014; Vigna's reference code): the
+// state advances by the golden gamma and is mixed into each output.
+class SplitMix64 {
+ public:
+  explicit SplitMix64(std::uint64_t seed = 0) : state_(seed) {}
+  std::uint64_t next() {
+    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+  }
+  // u in [0, 1): the top 53 bits, u = (x >> 11) 2^-53.
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+
+ private:
+  std::uint64_t state_;
+};
+
+// One channel's settings (the per-channel keys of Params).
+struct LinkSettings {
+  long long delay = 0;   // samples
+  long long jitter = 0;  // samples
+  double loss = 0;       // probability
+  double burst = 0;      // mean burst length; <= 1: independent losses
+  double budget = 0;     // bit/s; 0 = unlimited
+  bool ideal() const { return delay == 0 && jitter == 0 && loss == 0 && budget == 0; }
+};
+
+enum class LinkChannelId { kPsi = 0, kR = 1, kTau = 2 };
+LinkSettings link_settings(const Params& p, LinkChannelId c);
+// Whether any channel's link is not ideal (only then is the link simulated).
+bool link_active(const Params& p);
+// The keys of the link's parameter rows (a summary lists them only when the
+// link is active, so that the default outputs stay as they were).
+bool is_link_key(std::string_view key);
+
+// What one channel did over a run.
+struct LinkStats {
+  long long sent = 0;             // messages the sender put on the channel
+  long long lost = 0;             // ... of which lost
+  long long not_sent_budget = 0;  // samples whose change found too few tokens
+  long long stale = 0;            // arrived older than the value held: dropped
+  long long delivered = 0;        // arrived and taken by the receiver
+  long long bits_sent = 0;        // fixed-length index bits of the messages sent
+  long long samples = 0;          // samples seen
+  double sum_abs_gap = 0, max_abs_gap = 0;  // |receiver's value - sender's current value|
+  long long sum_age = 0, max_age = 0;       // samples since they last agreed (0: agree)
+};
+
+class LinkChannel {
+ public:
+  LinkChannel() = default;
+  // The first sample: it sets the sender's last value and the receiver's
+  // held value to q, and is not a message; the token bucket starts full.
+  LinkChannel(const LinkSettings& s, std::uint64_t seed, double q, int message_bits);
+  // Sample k >= 1: the sender's quantized value q (a message costs
+  // message_bits); answers the value the receiver holds after this sample.
+  double step(long long k, double q, int message_bits, double dt);
+  // New settings between two samples (a live change): what is on its way
+  // keeps its arrival, the burst chain its state.
+  void set_settings(const LinkSettings& s);
+  double held() const { return held_; }
+  const LinkStats& stats() const { return stats_; }
+
+ private:
+  struct Message {
+    long long seq;     // send order (-1 once taken)
+    long long arrive;  // sample of arrival
+    double value;
+  };
+  void send(long long k, double q, int message_bits);
+  void receive(long long k);
+  void take(long long seq, double value);
+  void observe(double q);
+
+  LinkSettings s_;
+  SplitMix64 rng_;
+  double p_gb_ = 0, p_bg_ = 0;  // the burst chain's good -> bad and bad -> good
+  bool bad_ = false;            // the chain's state; it starts good
+  double depth_ = 0, tokens_ = 0;
+  int bits_ = 0;  // of one message, for the depth
+  double last_sent_ = 0, held_ = 0;
+  long long held_seq_ = -1, next_seq_ = 0;
+  long long since_agreed_ = 0;
+  std::vector<Message> in_flight_;  // in send order; [0, head_) taken, and taken ones have seq -1
+  std::size_t head_ = 0;
+  LinkStats stats_;
+};
+
+// Inline: it runs three times a sample in the loop's hot path; the rare
+// parts (a message, an arrival) are out of line.
+inline double LinkChannel::step(long long k, double q, int message_bits, double dt) {
+  // The sender: a message when its value differs from the last one it sent,
+  // if the bucket (refilled first) holds its bits.
+  if (s_.budget > 0) {
+    if (message_bits != bits_) {  // the step changed: the depth with it
+      bits_ = message_bits;
+      depth_ = std::max(s_.budget / 10.0, static_cast<double>(message_bits));
+    }
+    tokens_ = std::min(depth_, tokens_ + s_.budget * dt);
+  }
+  if (q != last_sent_) {
+    if (s_.budget > 0 && tokens_ < message_bits) {
+      ++stats_.not_sent_budget;  // tried again at the next sample
+    } else {
+      if (s_.budget > 0) tokens_ -= message_bits;
+      send(k, q, message_bits);
+    }
+  }
+  if (head_ < in_flight_.size()) receive(k);
+  observe(q);
+  return held_;
+}
+
+// How far the receiver is from the sender's value now, and for how long.
+inline void LinkChannel::observe(double q) {
+  const double gap = std::fabs(held_ - q);
+  since_agreed_ = held_ == q ? 0 : since_agreed_ + 1;
+  ++stats_.samples;
+  stats_.sum_abs_gap += gap;
+  stats_.max_abs_gap = std::max(stats_.max_abs_gap, gap);
+  stats_.sum_age += since_agreed_;
+  stats_.max_age = std::max(stats_.max_age, since_agreed_);
+}
+
+}  // namespace usv
