@@ -16,6 +16,7 @@ import { showLemmas } from './lemmas.js';
 import { initScenePicker, liveScene, showShip } from './ship-panel.js';
 import { control, createSession, openStream, refreshSession } from './session.js';
 import './counters.js';
+import './link.js';
 
 const PRESETS = {
   'paper-1': { scenario: 'paper-1' },
@@ -102,7 +103,7 @@ function enterFollowMode(id) {
   const b = $('follow-banner');
   b.hidden = false;
   b.textContent = `Following session ${id} read-only: you see its run live but cannot change it.`;
-  document.querySelectorAll('#panel-controls input, #panel-controls select, #btn-pause, #btn-step, #btn-reset, #compare-buttons button, #compare-buttons input, #cmp-swap, #cmp-remove, #open-experiment, #lesson, #btn-lesson')
+  document.querySelectorAll('#panel-controls input, #panel-controls select, #group-link input, #btn-pause, #btn-step, #btn-reset, #compare-buttons button, #compare-buttons input, #cmp-swap, #cmp-remove, #open-experiment, #lesson, #btn-lesson')
     .forEach((el) => { el.disabled = true; });
 }
 

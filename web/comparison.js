@@ -72,6 +72,7 @@ export function wireComparison() {
     const p = state.params;
     setComparison('PUT', { chi_psi: p.chi_psi / 2, chi_r: p.chi_r / 2, chi_tau: p.chi_tau / 2 });
   });
+  $('cmp-ideal-link').addEventListener('click', () => setComparison('PUT', { delay: 0, jitter: 0, loss: 0, budget: 0 }));
   $('cmp-epsilon').addEventListener('click', () => {
     const v = $('cmp-epsilon-value').value.trim();
     setComparison('PUT', { epsilon: v === '' ? v : Number(v) });

@@ -495,6 +495,44 @@ describe('dashboard', () => {
     await page.close();
   });
 
+  it('the link: a loss set in its panel reaches the run, the panel counts it, and the comparison is against an ideal link', async () => {
+    const { page, errors } = await openPage(`${base}/`, { width: 1280, height: 1400 });
+    const id = await sessionId(page);
+    assert.ok(await page.isHidden('#link-table'));
+    assert.match(await page.textContent('#link-status'), /ideal/);
+    await page.click('#group-link-box summary');
+    await page.fill('#param-loss_tau', '0.2');
+    await page.press('#param-loss_tau', 'Enter');
+    await linkSays(page, 'loss_tau', 0.2);
+    const detail = await getSession(id);
+    assert.equal(detail.params.loss_tau, 0.2);
+    assert.equal(detail.params.loss_psi, 0, 'the other channels keep an ideal link');
+    // The panel shows the stream's counts: Q(tau) loses about a fifth of its messages, the others none.
+    await page.waitForFunction(() => {
+      const row = document.querySelector('#link-rows tr[data-channel="q_tau"]');
+      return row && Number(row.children[2].textContent) > 50;
+    }, null, { timeout: 10000 });
+    const rows = await page.evaluate(() => Object.fromEntries([...document.querySelectorAll('#link-rows tr')].map((tr) =>
+      [tr.dataset.channel, [...tr.querySelectorAll('td')].map((td) => Number(td.textContent))])));
+    const [sent, lost] = rows.q_tau;
+    assert.ok(lost / sent > 0.1 && lost / sent < 0.3, `Q(tau): ${lost} of ${sent} lost`);
+    assert.equal(rows.q_psi[1], 0, 'Q(psi) loses nothing');
+    const server = (await getSession(id)).metrics.link.q_tau;
+    assert.ok(server.sent >= sent && server.lost >= lost, 'the panel shows the server\'s counts, a moment old');
+    // An out-of-range loss is refused with the server's reason and changes nothing.
+    await page.fill('#param-loss_tau', '1.5');
+    await page.press('#param-loss_tau', 'Enter');
+    await page.waitForFunction(() => /loss_tau = 1.5 is outside its range/.test(document.getElementById('error-loss_tau').textContent));
+    assert.equal((await getSession(id)).params.loss_tau, 0.2);
+    // Against an ideal link: the comparison overrides every link key to 0.
+    await page.click('#cmp-ideal-link');
+    await page.waitForSelector('#cmp-table:not([hidden])');
+    assert.deepEqual((await getSession(id)).comparison.overrides, { budget: 0, delay: 0, jitter: 0, loss: 0 });
+    await page.screenshot({ path: path.join(artifacts, 'dashboard-link.png'), fullPage: true });
+    assert.deepEqual(errors.filter((e) => !/400/.test(e)), []);  // the refused value logs its answer
+    await page.close();
+  });
+
   it('a follower sees the comparison read-only', async () => {
     const { page: owner } = await openPage(`${base}/`);
     await owner.click('#cmp-half');
