@@ -95,6 +95,9 @@ int run_sweep(const Params& base, const std::vector<usv::SweepAxis>& axes, const
               unsigned threads, long long shard, long long shards) {
   std::vector<Params> runs;
   if (auto errors = usv::sweep_params(base, axes, compare, runs); !errors.empty()) return fail_usage(errors);
+  // The link's columns by the whole sweep's runs, not a shard's: every shard
+  // prints the same columns.
+  const bool with_link = usv::sweep_has_link(runs, compare);
   // This shard's slice: runs [shard n / shards, (shard + 1) n / shards).
   const long long all = static_cast<long long>(runs.size());
   runs = std::vector<Params>(runs.begin() + shard * all / shards, runs.begin() + (shard + 1) * all / shards);
@@ -123,10 +126,10 @@ int run_sweep(const Params& base, const std::vector<usv::SweepAxis>& axes, const
 
   std::vector<std::string_view> keys;
   for (const auto& a : axes) keys.push_back(a.spec->key);
-  std::string out = shard == 0 ? io::sweep_header(keys, compare.has_value()) : std::string();
+  std::string out = shard == 0 ? io::sweep_header(keys, compare.has_value(), with_link) : std::string();
   for (std::size_t i = 0; i < runs.size(); ++i) {
     io::append_sweep_csv_row(out, io::sweep_row(usv::axis_values(axes, runs[i]), results[i].main,
-                                                compare ? &results[i].comparison : nullptr));
+                                                compare ? &results[i].comparison : nullptr, with_link));
   }
   std::fwrite(out.data(), 1, out.size(), stdout);
   return 0;

@@ -219,23 +219,37 @@ const std::vector<SummaryKey>& summary_keys() {
 
 // What each channel costs in bits (docs/MODEL.md, section 9) is among them:
 // totals, per second over the run, and over its last second.
+namespace {
+
+// What a channel's link reports (docs/MODEL.md, section 14), in one table:
+// the summary's "link" object and a sweep's link columns are built from it.
+struct LinkStat {
+  const char* name;
+  json (*value)(const LinkStats&, double duration_s);
+};
+double per_sample(double sum, const LinkStats& l) { return l.samples > 0 ? sum / static_cast<double>(l.samples) : 0.0; }
+const LinkStat kLinkStats[] = {
+    {"sent", [](const LinkStats& l, double) { return json(l.sent); }},
+    {"lost", [](const LinkStats& l, double) { return json(l.lost); }},
+    {"not_sent_budget", [](const LinkStats& l, double) { return json(l.not_sent_budget); }},
+    {"stale", [](const LinkStats& l, double) { return json(l.stale); }},
+    {"delivered", [](const LinkStats& l, double) { return json(l.delivered); }},
+    {"bits_sent", [](const LinkStats& l, double) { return json(l.bits_sent); }},
+    {"bits_per_s", [](const LinkStats& l, double d) { return json(d > 0 ? static_cast<double>(l.bits_sent) / d : 0.0); }},
+    {"mean_abs_gap", [](const LinkStats& l, double) { return json(per_sample(l.sum_abs_gap, l)); }},
+    {"max_abs_gap", [](const LinkStats& l, double) { return json(l.max_abs_gap); }},
+    {"mean_samples_since_agreed",
+     [](const LinkStats& l, double) { return json(per_sample(static_cast<double>(l.sum_age), l)); }},
+    {"max_samples_since_agreed", [](const LinkStats& l, double) { return json(l.max_age); }},
+};
+
+}  // namespace
+
 json link_to_json(const Metrics& m) {
   json j = json::object();
   for (std::size_t c = 0; c < kMetricChannels.size(); ++c) {
-    const LinkStats& l = m.link_channels[c];
-    const double n = l.samples > 0 ? static_cast<double>(l.samples) : 1.0;
-    j[std::string(kMetricChannels[c].suffix)] = {
-        {"sent", l.sent},
-        {"lost", l.lost},
-        {"not_sent_budget", l.not_sent_budget},
-        {"stale", l.stale},
-        {"delivered", l.delivered},
-        {"bits_sent", l.bits_sent},
-        {"bits_per_s", m.duration_s > 0 ? static_cast<double>(l.bits_sent) / m.duration_s : 0.0},
-        {"mean_abs_gap", l.sum_abs_gap / n},
-        {"max_abs_gap", l.max_abs_gap},
-        {"mean_samples_since_agreed", static_cast<double>(l.sum_age) / n},
-        {"max_samples_since_agreed", l.max_age}};
+    json& channel = j[std::string(kMetricChannels[c].suffix)];
+    for (const LinkStat& s : kLinkStats) channel[s.name] = s.value(m.link_channels[c], m.duration_s);
   }
   return j;
 }
@@ -393,12 +407,18 @@ std::optional<ParamError> axis_from_json(const json& obj, SweepAxis& out) {
   return std::nullopt;
 }
 
-std::vector<std::string> sweep_columns(std::span<const std::string_view> keys, bool with_comparison) {
+std::vector<std::string> sweep_columns(std::span<const std::string_view> keys, bool with_comparison, bool with_link) {
   std::vector<std::string> cols(keys.begin(), keys.end());
   for (const std::string_view prefix : {std::string_view(), kComparisonPrefix}) {
     if (!prefix.empty() && !with_comparison) break;
     for (const MetricColumn& c : kMetricColumns) {
       if (c.in_sweep) expand_names(c, [&](std::string name, std::size_t) { cols.push_back(std::string(prefix) + name); });
+    }
+    if (!with_link) continue;
+    for (const LinkStat& s : kLinkStats) {
+      for (const MetricChannel& ch : kMetricChannels) {
+        cols.push_back(std::string(prefix) + "link_" + s.name + "_" + std::string(ch.suffix));
+      }
     }
   }
   return cols;
@@ -407,7 +427,7 @@ std::vector<std::string> sweep_columns(std::span<const std::string_view> keys, b
 namespace {
 
 // The sweep cells of one run, in the table's order.
-void add_sweep_cells(json& row, const RunResult& r) {
+void add_sweep_cells(json& row, const RunResult& r, bool with_link) {
   for (const MetricColumn& c : kMetricColumns) {
     if (!c.in_sweep) continue;
     switch (c.source) {
@@ -419,21 +439,28 @@ void add_sweep_cells(json& row, const RunResult& r) {
         break;
     }
   }
+  if (!with_link) return;
+  // An ideal link (a run of the sweep without one) counts zeros.
+  for (const LinkStat& s : kLinkStats) {
+    for (std::size_t ch = 0; ch < kMetricChannels.size(); ++ch) {
+      row.push_back(s.value(r.metrics.link ? r.metrics.link_channels[ch] : LinkStats{}, r.metrics.duration_s));
+    }
+  }
 }
 
 }  // namespace
 
-json sweep_row(std::span<const double> values, const RunResult& r, const RunResult* cmp) {
+json sweep_row(std::span<const double> values, const RunResult& r, const RunResult* cmp, bool with_link) {
   json row = json::array();
   for (double v : values) row.push_back(v);
-  add_sweep_cells(row, r);
-  if (cmp != nullptr) add_sweep_cells(row, *cmp);
+  add_sweep_cells(row, r, with_link);
+  if (cmp != nullptr) add_sweep_cells(row, *cmp, with_link);
   return row;
 }
 
-std::string sweep_header(std::span<const std::string_view> keys, bool with_comparison) {
+std::string sweep_header(std::span<const std::string_view> keys, bool with_comparison, bool with_link) {
   std::string h;
-  for (const std::string& c : sweep_columns(keys, with_comparison)) h.append(h.empty() ? "" : ",").append(c);
+  for (const std::string& c : sweep_columns(keys, with_comparison, with_link)) h.append(h.empty() ? "" : ",").append(c);
   return h + '\n';
 }
 

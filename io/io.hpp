@@ -121,9 +121,12 @@ json link_to_json(const Metrics& m);
 // One sweep axis from {"key": name, "start": x, "stop": y, "count": n,
 // "spacing": "linear" | "log"} (spacing optional), checked by check_axis().
 std::optional<ParamError> axis_from_json(const json& obj, SweepAxis& out);
-std::vector<std::string> sweep_columns(std::span<const std::string_view> keys, bool with_comparison);
-json sweep_row(std::span<const double> values, const RunResult& r, const RunResult* cmp);
-std::string sweep_header(std::span<const std::string_view> keys, bool with_comparison);
+// with_link: the link's columns (link_<stat>_<channel>, docs/MODEL.md section 14) after each
+// block's metrics, for a sweep whose runs have a link that is not ideal (sweep_has_link).
+std::vector<std::string> sweep_columns(std::span<const std::string_view> keys, bool with_comparison,
+                                       bool with_link = false);
+json sweep_row(std::span<const double> values, const RunResult& r, const RunResult* cmp, bool with_link = false);
+std::string sweep_header(std::span<const std::string_view> keys, bool with_comparison, bool with_link = false);
 void append_sweep_csv_row(std::string& out, const json& row);
 
 // The ship picture's shapes (render/picture.hpp) as JSON: colours as

@@ -30,6 +30,7 @@ struct BatchRunner::Job {
   std::vector<std::vector<double>> values;
   std::optional<Overrides> comparison;
   std::vector<std::string> columns;
+  bool with_link = false;  // the rows carry the link's columns (sweep_has_link)
   nlohmann::json axes;
   JobStatus status = JobStatus::kQueued;
   long long next = 0;  // the next run to hand out
@@ -88,6 +89,7 @@ Outcome<SubmittedJob> BatchRunner::submit(std::vector<Params> runs, std::vector<
   job->values = std::move(values);
   job->comparison = std::move(comparison);
   job->columns = std::move(columns);
+  job->with_link = sweep_has_link(job->runs, job->comparison);
   job->axes = std::move(axes);
   job->rows.assign(job->runs.size(), nullptr);
   if (total == 0) job->status = JobStatus::kDone;
@@ -197,7 +199,8 @@ void BatchRunner::work() {
     lock.lock();
     if (!r || job->status != JobStatus::kRunning) continue;  // cancelled or stopping meanwhile
     job->rows[static_cast<std::size_t>(i)] =
-        io::sweep_row(job->values[static_cast<std::size_t>(i)], r->main, comparison ? &r->comparison : nullptr);
+        io::sweep_row(job->values[static_cast<std::size_t>(i)], r->main, comparison ? &r->comparison : nullptr,
+                      job->with_link);
     ++job->done;
     ++job->version;
     if (job->done == static_cast<long long>(job->runs.size())) {

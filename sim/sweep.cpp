@@ -1,5 +1,7 @@
 #include "sim/sweep.hpp"
 
+#include "sim/link.hpp"
+
 #include <cmath>
 #include <string>
 
@@ -76,6 +78,13 @@ std::vector<ParamError> sweep_params(const Params& base, std::span<const SweepAx
     out.push_back(p);
   }
   return errors;
+}
+
+bool sweep_has_link(std::span<const Params> runs, const std::optional<Overrides>& comparison) {
+  for (const Params& p : runs) {
+    if (link_active(p) || (comparison && link_active(comparison->apply(p)))) return true;
+  }
+  return false;
 }
 
 }  // namespace usv

@@ -181,3 +181,53 @@ TEST(PictureJsonTest, NamesEveryFrameAndColourAnElementUses) {
 
 }  // namespace
 }  // namespace usv::io
+
+namespace usv::io {
+namespace {
+
+// The link's reports (docs/MODEL.md, section 14): present only when the link
+// is on, in the summary, the parameters and a sweep's columns alike.
+TEST(LinkJsonTest, TheIdealLinkAddsNothingAndALossyOneReportsEachChannel) {
+  Params ideal;
+  ideal.duration = 1;
+  const RunResult plain = run(ideal);
+  const json s = summary_to_json(ideal, plain);
+  EXPECT_FALSE(s.contains("link"));
+  EXPECT_FALSE(s["params"].contains("loss"));
+  EXPECT_FALSE(s["params"].contains("link_seed"));
+  EXPECT_EQ(sweep_columns(std::vector<std::string_view>{"chi"}, false).size(),
+            sweep_columns(std::vector<std::string_view>{"chi"}, false, false).size());
+
+  Params lossy = ideal;
+  lossy.loss_tau = 0.3;
+  const RunResult r = run(lossy);
+  const json l = summary_to_json(lossy, r);
+  ASSERT_TRUE(l.contains("link"));
+  EXPECT_EQ(l["params"]["loss_tau"], 0.3);
+  EXPECT_EQ(l["params"]["loss_psi"], 0.0);  // every link key, once the link is on
+  const json& tau = l["link"]["q_tau"];
+  EXPECT_GT(tau["lost"].get<long long>(), 0);
+  EXPECT_EQ(tau["sent"].get<long long>(), r.metrics.link_channels[2].sent);
+  EXPECT_EQ(l["link"]["q_psi"]["lost"], 0);
+  // bits_per_s: the bits of the messages sent over the run's sim time.
+  EXPECT_DOUBLE_EQ(tau["bits_per_s"].get<double>(),
+                   static_cast<double>(tau["bits_sent"].get<long long>()) / r.metrics.duration_s);
+
+  // A sweep's link columns name each statistic per channel, and a row's
+  // cells are the summary's numbers.
+  const std::vector<std::string_view> keys{"loss_tau"};
+  const auto cols = sweep_columns(keys, false, true);
+  const json row = sweep_row(std::vector<double>{0.3}, r, nullptr, true);
+  ASSERT_EQ(cols.size(), row.size());
+  const auto at = [&](const std::string& name) {
+    const auto it = std::find(cols.begin(), cols.end(), name);
+    EXPECT_NE(it, cols.end()) << name;
+    return row[static_cast<std::size_t>(it - cols.begin())];
+  };
+  EXPECT_EQ(at("link_lost_q_tau"), tau["lost"]);
+  EXPECT_EQ(at("link_stale_q_psi"), l["link"]["q_psi"]["stale"]);
+  EXPECT_EQ(at("link_max_samples_since_agreed_q_r"), l["link"]["q_r"]["max_samples_since_agreed"]);
+}
+
+}  // namespace
+}  // namespace usv::io
