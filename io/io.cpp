@@ -138,13 +138,14 @@ json param_to_json(const Params& p, const ParamSpec& spec) {
   return spec.get(p);
 }
 
-// The link's keys only when the link is on: the ideal link's outputs stay
-// as they were before it existed (docs/MODEL.md, section 14).
+// A key beyond the paper only when it is not at its default: the paper's
+// runs write what they wrote before the link and the ships existed.
 json params_to_json(const Params& p) {
   json j = json::object();
-  const bool link = link_active(p);
+  static const Params defaults;
   for (const ParamSpec& spec : param_table()) {
-    if (link || !is_link_key(spec.key)) j[std::string(spec.key)] = param_to_json(p, spec);
+    if (beyond_the_paper(spec.key) && spec.get(p) == spec.get(defaults)) continue;
+    j[std::string(spec.key)] = param_to_json(p, spec);
   }
   return j;
 }

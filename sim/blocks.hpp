@@ -80,6 +80,17 @@ inline Reference reference(Scenario s, double t) {
   }
 }
 
+// The desired heading of a run: the paper's two, or (beyond the paper,
+// docs/MODEL.md section 15) a smooth course change of A = course_change deg
+// with time constant tc = course_time:
+//   x1d = A (1 - (1 + t/tc) e^(-t/tc)),  x1d' = A t/tc^2 e^(-t/tc),
+//   x1d'' = A (1 - t/tc)/tc^2 e^(-t/tc).
+inline Reference reference(const Params& p, double t) {
+  if (p.scenario != Scenario::kCourseChange) return reference(p.scenario, t);
+  const double A = p.course_change, tc = p.course_time, x = t / tc, e = std::exp(-x);
+  return {A * (1.0 - (1.0 + x) * e), A * x / tc * e, A * (1.0 - x) / (tc * tc) * e};
+}
+
 // Gains of the control law, with the divisions of eqs. (9)/(16) and (12)/(18)
 // mapped once to reciprocals.
 struct Gains {

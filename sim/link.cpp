@@ -26,13 +26,6 @@ bool link_active(const Params& p) {
   return false;
 }
 
-bool is_link_key(std::string_view key) {
-  for (std::string_view prefix : {"delay", "jitter", "loss", "burst", "budget"}) {
-    if (key.starts_with(prefix)) return true;
-  }
-  return key == "link_seed";
-}
-
 LinkChannel::LinkChannel(const LinkSettings& s, std::uint64_t seed, double q, int message_bits)
     : rng_(seed), last_sent_(q), held_(q) {
   bits_ = message_bits;

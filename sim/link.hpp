@@ -48,9 +48,6 @@ enum class LinkChannelId { kPsi = 0, kR = 1, kTau = 2 };
 LinkSettings link_settings(const Params& p, LinkChannelId c);
 // Whether any channel's link is not ideal (only then is the link simulated).
 bool link_active(const Params& p);
-// The keys of the link's parameter rows (a summary lists them only when the
-// link is active, so that the default outputs stay as they were).
-bool is_link_key(std::string_view key);
 
 // What one channel did over a run.
 struct LinkStats {

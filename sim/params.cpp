@@ -8,7 +8,12 @@
 namespace usv {
 namespace {
 
-constexpr std::array<std::string_view, 2> kScenarioNames = {"paper-1", "paper-2"};
+constexpr std::array<std::string_view, 3> kScenarioNames = {"paper-1", "paper-2", "course-change"};
+constexpr std::array<std::string_view, 5> kShipNames = {"paper", "frigate-6", "frigate-9", "frigate-12", "zeefakkel-4"};
+// What a ship sets (docs/MODEL.md, section 15).
+constexpr std::array<std::string_view, 16> kShipKeys = {
+    "K", "T", "a", "rudder_limit", "rudder_rate_limit", "rudder_time_constant", "c1", "c2", "varsigma", "epsilon",
+    "scenario", "course_change", "course_time", "psi0", "r0", "duration"};
 constexpr std::array<std::string_view, 2> kEsoInputNames = {"tau", "q_tau"};
 
 // A real-valued row bound to the member `m` of Params.
@@ -48,6 +53,66 @@ constexpr std::array<std::string_view, 3> k_jitter_channels = {"jitter_psi", "ji
 constexpr std::array<std::string_view, 3> k_loss_channels = {"loss_psi", "loss_r", "loss_tau"};
 constexpr std::array<std::string_view, 3> k_burst_channels = {"burst_psi", "burst_r", "burst_tau"};
 constexpr std::array<std::string_view, 3> k_budget_channels = {"budget_psi", "budget_r", "budget_tau"};
+
+// The ships of docs/MODEL.md, section 15: MSS's Norrbin parameters (rad)
+// converted to degrees (a = n3 (pi/180)^2, n1 = 1), MSS's actuator, a course
+// change that suits the hull and gains chosen for it.
+struct ShipPreset {
+  double K, T, a, rudder_limit, rudder_rate_limit, rudder_time_constant;
+  double c1, c2, varsigma, epsilon;
+  Scenario scenario;
+  double course_change, course_time;
+  double psi0, r0, duration;
+};
+constexpr double kDegPerRad = 57.295779513082320876798;
+constexpr double n3_to_a(double n3) { return n3 / (kDegPerRad * kDegPerRad); }
+// The hulls' gains, by the paper's rules (c1, c2 > 0, eqs. 15 and 18; a
+// filter and an observer faster than the loop, eqs. 16-17) for the
+// manoeuvre here: from rest on course 0, a 20 deg course change with a 30 s
+// time constant over 200 s. The rate loop (c2 = 0.5/s) stays below the 1 s
+// servo, the heading loop (c1 = 0.2/s) below it; with chi = 0.002 every hull's
+// command stays within 11 deg of its 30 deg limit (docs/MODEL.md, section 15).
+constexpr double kHullC1 = 0.2, kHullC2 = 0.5, kHullVarsigma = 0.5, kHullEpsilon = 0.5;
+ShipPreset hull(double K, double T, double n3) {
+  return {K, T, n3_to_a(n3), 30, 10, 1, kHullC1, kHullC2, kHullVarsigma, kHullEpsilon, Scenario::kCourseChange,
+          20, 30, 0, 0, 200};
+}
+ShipPreset ship_preset(Ship s) {
+  // MSS's frigate.m (U, K, T, n3 at 6, 9, 12 m/s) and zeefakkel.m (K, T at
+  // 4 m/s, n3 = 0.4): Van Amerongen (1982).
+  switch (s) {
+    case Ship::kFrigate6: return hull(0.08, 20, 0.4);
+    case Ship::kFrigate9: return hull(0.18, 27, 0.6);
+    case Ship::kFrigate12: return hull(0.23, 21, 0.3);
+    case Ship::kZeefakkel4: return hull(0.37, 33, 0.4);
+    case Ship::kPaper: break;
+  }
+  const Params paper;
+  return {paper.K, paper.T, paper.a, paper.rudder_limit, paper.rudder_rate_limit, paper.rudder_time_constant,
+          paper.c1, paper.c2, paper.varsigma, paper.epsilon, paper.scenario, paper.course_change, paper.course_time,
+          paper.psi0, paper.r0, paper.duration};
+}
+
+void apply_ship(Params& p, Ship s) {
+  const ShipPreset x = ship_preset(s);
+  p.ship = s;
+  p.K = x.K;
+  p.T = x.T;
+  p.a = x.a;
+  p.rudder_limit = x.rudder_limit;
+  p.rudder_rate_limit = x.rudder_rate_limit;
+  p.rudder_time_constant = x.rudder_time_constant;
+  p.c1 = x.c1;
+  p.c2 = x.c2;
+  p.varsigma = x.varsigma;
+  p.epsilon = x.epsilon;
+  p.scenario = x.scenario;
+  p.course_change = x.course_change;
+  p.course_time = x.course_time;
+  p.psi0 = x.psi0;
+  p.r0 = x.r0;
+  p.duration = x.duration;
+}
 
 constexpr bool kLive = true;
 constexpr bool kOnReset = false;
@@ -122,6 +187,23 @@ const std::array kTable = {
     USV_REAL(link_seed, "", 0.0, 9007199254740991.0, 1.0, kOnReset,
              "Seed of the links' random losses and jitter (whole number): channel psi uses link_seed, r "
              "link_seed + 1, tau link_seed + 2."),
+    // The ship beyond the paper (docs/MODEL.md, section 15).
+    ParamSpec{"ship", "",
+              "The ship: the paper's, or a Norrbin model of a real hull from Fossen's MSS (frigate at 6, 9, 12 m/s; "
+              "Zeefakkel at 4 m/s). Sets K, T, a, the rudder's limits and servo, a course change that suits it and "
+              "gains for it; a key given beside it wins.",
+              ParamType::kChoice, 0, static_cast<double>(kShipNames.size() - 1), 1, static_cast<double>(Params{}.ship),
+              kLive, kShipNames, kShipKeys, [](const Params& p) { return static_cast<double>(p.ship); },
+              [](Params& p, double v) { apply_ship(p, static_cast<Ship>(static_cast<int>(v))); }},
+    USV_REAL(rudder_time_constant, "s", 0.0, 100.0, 0.1, kLive,
+             "Time constant of the rudder servo: delta' = (delta_c - delta) / this, held to rudder_rate_limit, "
+             "delta_c the command saturated at rudder_limit (MSS's model); 0: no servo."),
+    USV_REAL(b_controller, "1/s^2", 0.0, 1000.0, 0.0001, kLive,
+             "The controller's belief of b = K/T, in eqs. (17)-(18); 0: the ship's own. Shows what a wrong model does."),
+    USV_REAL(course_change, "deg", -180.0, 180.0, 1.0, kLive,
+             "Scenario course-change: the new heading, reached smoothly from 0."),
+    USV_REAL(course_time, "s", 0.01, 10000.0, 0.1, kLive,
+             "Scenario course-change: the time constant of x1d = A (1 - (1 + t/tc) exp(-t/tc))."),
 };
 
 #undef USV_REAL
@@ -152,6 +234,16 @@ Params with_values(const Params& p, std::span<const ParamValue> values) {
     }
   }
   return out;
+}
+
+bool beyond_the_paper(std::string_view key) {
+  for (std::string_view prefix : {"delay", "jitter", "loss", "burst", "budget"}) {
+    if (key.starts_with(prefix)) return true;
+  }
+  for (std::string_view k : {"link_seed", "ship", "rudder_time_constant", "b_controller", "course_change", "course_time"}) {
+    if (key == k) return true;
+  }
+  return false;
 }
 
 const ParamSpec* find_param(std::string_view key) {

@@ -17,6 +17,18 @@ namespace usv {
 enum class Scenario {
   kPaper1,  // x1d = 5 sin(t/10)
   kPaper2,  // x1d = sin(t/10) + cos(t/5)
+  kCourseChange,  // beyond the paper: a smooth course change of course_change deg (docs/MODEL.md, section 15)
+};
+
+// The ship (docs/MODEL.md, section 15): the paper's, or a Norrbin model of a
+// real hull from Fossen's MSS (Van Amerongen 1982). A choice sets the ship's
+// keys, its actuator, a manoeuvre that suits it and gains for it.
+enum class Ship {
+  kPaper,
+  kFrigate6,    // frigate, 100 m, at 6 m/s
+  kFrigate9,    // ... at 9 m/s
+  kFrigate12,   // ... at 12 m/s
+  kZeefakkel4,  // Zeefakkel, 45 m, at 4 m/s
 };
 
 // Which rudder command feeds the ESO's b*tau term (eq. 17).
@@ -63,6 +75,12 @@ struct Params {
   double burst = 0, burst_psi = 0, burst_r = 0, burst_tau = 0;      // mean loss-burst length; <= 1: independent
   double budget = 0, budget_psi = 0, budget_r = 0, budget_tau = 0;  // bit/s; 0 = unlimited
   double link_seed = 0;  // seeds the three channels' generators (whole number)
+  // The ship beyond the paper (docs/MODEL.md, section 15).
+  Ship ship = Ship::kPaper;
+  double rudder_time_constant = 0;  // s; > 0: a rudder servo (MSS), 0: none
+  double b_controller = 0;          // the controller's belief of b = K/T, 1/s^2; 0: the ship's own
+  double course_change = 20;        // deg, scenario course-change
+  double course_time = 10;          // s, its time constant
 
   bool operator==(const Params&) const = default;
 };
@@ -92,6 +110,11 @@ struct ParamSpec {
 
 // The table, in display order.
 std::span<const ParamSpec> param_table();
+
+// A key beyond the paper (the link of docs/MODEL.md section 14, the ships
+// of section 15). A parameter object leaves such a key out while it is at
+// its default, so that the paper's runs write what they wrote before.
+bool beyond_the_paper(std::string_view key);
 
 // The row for `key`, or nullptr.
 const ParamSpec* find_param(std::string_view key);

@@ -65,6 +65,21 @@ Vec<2> advance_plant(const NorrbinModel& m, const Disturbance& omega, double u, 
       h, x);
 }
 
+// Plant with a rudder servo (docs/MODEL.md, section 15; MSS's model): x =
+// (psi, r, delta), the command delta_c (already saturated) held:
+//   delta' = (delta_c - delta) / T_delta, held to +-rate (rate 0: no limit),
+// and the ship's r' = f + b delta, in one RK4 step.
+Vec<3> advance_plant_servo(const NorrbinModel& m, const Disturbance& omega, double delta_c, double inv_t_delta,
+                           double rate, double t, const StepSize& h, const Vec<3>& x) {
+  return rk4_step(
+      [&](double ts, const Vec<3>& v) {
+        double d = (delta_c - v[2]) * inv_t_delta;
+        if (rate > 0) d = std::clamp(d, -rate, rate);
+        return Vec<3>{v[1], m.f(v[1], omega(ts)) + m.b * v[2], d};
+      },
+      t, h, x);
+}
+
 // DSC filter (eqs. 6/16) and ESO (eqs. 11/17) of both designs, with their
 // inputs held: xbar2, the measured heading y and the command term b_tau.
 // x = (alpha, z1, z2, z3 = sigma_hat).
@@ -88,6 +103,20 @@ std::string describe_divergence(const char* what, double value, double t) {
 
 }  // namespace
 
+ShipState ship_step(const Params& p, const ShipState& x, double command, double t) {
+  const NorrbinModel m = NorrbinModel::from(p);
+  const Disturbance omega = Disturbance::from(p);
+  const StepSize h(p.dt);
+  if (p.rudder_time_constant > 0) {
+    const double delta_c = p.rudder_limit > 0 ? std::clamp(command, -p.rudder_limit, p.rudder_limit) : command;
+    const Vec<3> y = advance_plant_servo(m, omega, delta_c, 1.0 / p.rudder_time_constant, p.rudder_rate_limit, t, h,
+                                         {x.psi, x.r, x.delta});
+    return {y[0], y[1], y[2]};
+  }
+  const Vec<2> y = advance_plant(m, omega, command, t, h, {x.psi, x.r});
+  return {y[0], y[1], command};
+}
+
 Simulation::Simulation(const Params& params)
     : params_(params), metrics_(params.dt) {
   link_on_ = link_active(params_);
@@ -99,7 +128,7 @@ Simulation::Simulation(const Params& params)
   // ESO states start at zero (docs/MODEL.md): the peaking transient is real.
   for (std::size_t i = 1; i < 4; ++i) store(designs_[i], Pair::Zero());
   // Filter initial condition alpha(0) = xbar2(0) (eqs. 6, 16).
-  const Reference ref = reference(params_.scenario, 0.0);
+  const Reference ref = reference(params_, 0.0);
   store(designs_[0], -gains_.c1 * (Pair(quantize(sample_.psi, params_.chi_psi), sample_.psi) - ref.x1d) +
                          ref.x1d_dot);
   compute_sample();
@@ -111,7 +140,9 @@ Simulation::Simulation(const Params& params)
 void Simulation::derive_constants() {
   model_ = NorrbinModel::from(params_);
   omega_ = Disturbance::from(params_);
-  gains_ = Gains::from(params_, model_.b);
+  // The controller's b (eqs. 17-18): its belief, or the ship's own.
+  b_controller_ = params_.b_controller > 0 ? params_.b_controller : model_.b;
+  gains_ = Gains::from(params_, b_controller_);
   eso_gains_ = EsoGains::from(params_.epsilon);
   link_bits_ = {fixed_bits(params_.chi_psi, kSpanPsi), fixed_bits(params_.chi_r, kSpanR),
                 fixed_bits(params_.chi_tau, kSpanTau)};
@@ -137,6 +168,12 @@ double Simulation::link_step(std::size_t c, double q) {
   return link_[c].step(sample_.k, q, link_bits_[c], params_.dt);
 }
 
+// The command saturated at the rudder's limit (0: none).
+double Simulation::saturate(double command) const {
+  const double limit = params_.rudder_limit;
+  return limit > 0 ? std::clamp(command, -limit, limit) : command;
+}
+
 // The actuator's optional limits on a command (section 8), from the last
 // rudder `prev`.
 double Simulation::actuate(double command, double prev) const {
@@ -151,10 +188,21 @@ double Simulation::actuate(double command, double prev) const {
 }
 
 void Simulation::apply_live(const Params& params) {
-  for (const ParamSpec& spec : param_table()) {
-    if (spec.live) spec.set(params_, spec.get(params));
+  const bool servo_before = servo_on();
+  // Rows that set others (chi, ship) first: the keys they set are live rows
+  // too and then take their own values.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const ParamSpec& spec : param_table()) {
+      if (spec.live && (spec.sets.empty() ? 1 : 0) == pass) spec.set(params_, spec.get(params));
+    }
   }
   derive_constants();
+  // A servo switched on live starts from the rudder applied now, toward the
+  // command of this sample; on, it follows a new limit from the next period.
+  if (servo_on()) {
+    if (!servo_before) delta_ = sample_.u;
+    delta_c_ = saturate(sample_.rx_tau);
+  }
   // The link (section 14): a channel keeps what is on its way under its new
   // settings; a link switched on starts at the current sample, its receivers
   // holding what the senders hold; switched off, the receivers hold the
@@ -179,7 +227,7 @@ void Simulation::compute_sample() {
   Sample& s = sample_;
   const Params& p = params_;
   s.t = static_cast<double>(s.k) * p.dt;
-  const Reference ref = reference(p.scenario, s.t);
+  const Reference ref = reference(p, s.t);
   s.psi_d = ref.x1d;
   s.r_d = ref.x1d_dot;
   const Pair alpha = load(designs_[0]);
@@ -224,16 +272,22 @@ void Simulation::compute_sample() {
   //    the actuator's optional limits (section 8).
   s.q_tau = quantize(s.tau, p.chi_tau);
   s.rx_tau = link_on_ ? link_step(2, s.q_tau) : s.q_tau;
-  s.u = actuate(s.rx_tau, u_prev_);
+  if (servo_on()) {
+    // The servo (section 15): the command saturated, the rudder its state.
+    delta_c_ = saturate(s.rx_tau);
+    s.u = delta_;
+  } else {
+    s.u = actuate(s.rx_tau, u_prev_);
+  }
   // The observer's input stays the controller's side: with a link, its own
   // Q(tau) through the same limits (on the ideal link that is u).
-  uc_ = link_on_ ? actuate(s.q_tau, uc_prev_) : s.u;
+  uc_ = !link_on_ ? s.u : servo_on() ? saturate(s.q_tau) : actuate(s.q_tau, uc_prev_);
 
   // Held over the period: the ESO is fed b tau (or b Q(tau), option
   // eso_input), its shadow b tau_bar (eqs. 17, 11).
   store(held_.xbar2, c.xbar2);
   store(held_.y, psi_m);
-  store(held_.b_tau, model_.b * Pair(p.eso_input == EsoInput::kQTau ? uc_ : s.tau, s.tau_bar));
+  store(held_.b_tau, b_controller_ * Pair(p.eso_input == EsoInput::kQTau ? uc_ : s.tau, s.tau_bar));
 
   s.omega = omega_(s.t);
   s.f = model_.f(s.r, s.omega);
@@ -245,7 +299,16 @@ void Simulation::step() {
   const Sample& s = sample_;
   const StepSize h(params_.dt);
   // 4. Advance every block over [t_k, t_k + h) with the sampled values held.
-  const Vec<2> plant = advance_plant(model_, omega_, s.u, s.t, h, {s.psi, s.r});
+  Vec<2> plant;
+  double delta = 0;
+  if (servo_on()) {
+    const Vec<3> x = advance_plant_servo(model_, omega_, delta_c_, 1.0 / params_.rudder_time_constant,
+                                         params_.rudder_rate_limit, s.t, h, {s.psi, s.r, delta_});
+    plant = {x[0], x[1]};
+    delta = x[2];
+  } else {
+    plant = advance_plant(model_, omega_, s.u, s.t, h, {s.psi, s.r});
+  }
   const Vec<4, Pair> d =
       advance_designs(gains_.inv_varsigma, eso_gains_, load(held_.xbar2), load(held_.y), load(held_.b_tau), h,
                       {load(designs_[0]), load(designs_[1]), load(designs_[2]), load(designs_[3])});
@@ -256,9 +319,9 @@ void Simulation::step() {
   // over the limit needs the state-by-state check.
   auto ok = [](double v) { return std::fabs(v) <= kDivergenceLimit; };
   const Pair lanes = d[0].abs() + d[1].abs() + d[2].abs() + d[3].abs();
-  if (!ok(std::fabs(plant[0]) + std::fabs(plant[1]) + lanes[0] + lanes[1])) {
+  if (!ok(std::fabs(plant[0]) + std::fabs(plant[1]) + lanes[0] + lanes[1] + std::fabs(delta))) {
     const std::pair<const char*, double> states[] = {
-        {"heading psi", plant[0]},           {"yaw rate r", plant[1]},
+        {"heading psi", plant[0]},           {"yaw rate r", plant[1]},           {"rudder angle delta", delta},
         {"filter state alpha", d[0][0]},     {"ESO state z1", d[1][0]},
         {"ESO state z2", d[2][0]},           {"ESO estimate sigma_hat", d[3][0]},
         {"shadow filter state", d[0][1]},    {"shadow ESO z1", d[1][1]},
@@ -272,6 +335,7 @@ void Simulation::step() {
   }
   u_prev_ = s.u;
   uc_prev_ = uc_;
+  delta_ = delta;
   sample_.psi = plant[0];
   sample_.r = plant[1];
   for (std::size_t i = 0; i < 4; ++i) store(designs_[i], d[i]);

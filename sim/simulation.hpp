@@ -58,6 +58,8 @@ class Simulation {
   void derive_constants();
   double link_step(std::size_t c, double q);
   double actuate(double command, double prev) const;
+  double saturate(double command) const;
+  bool servo_on() const { return params_.rudder_time_constant > 0; }
 
   Params params_;
   NorrbinModel model_{};
@@ -92,12 +94,26 @@ class Simulation {
   // With the link, the controller's side of the rudder: its Q(tau) after the
   // actuator's limits, for the ESO's input with eso_input = q_tau.
   double uc_ = 0, uc_prev_ = 0;
+  // The rudder servo (docs/MODEL.md, section 15): its state delta and the
+  // command it follows over the period; the controller's b.
+  double delta_ = 0, delta_c_ = 0;
+  double b_controller_ = 0;
 
   Sample sample_;
   MetricsAccumulator metrics_;
   RunStatus status_ = RunStatus::kRunning;
   std::string reason_;
 };
+
+// The ship alone over one sample period from t (eqs. 1-2, with the rudder
+// servo of docs/MODEL.md section 15 when rudder_time_constant > 0): the
+// command saturated at rudder_limit and followed by the servo; without a
+// servo the command is the rudder, held. The loop steps its ship with the
+// same code; this is for looking at a hull on its own (a rudder step).
+struct ShipState {
+  double psi = 0, r = 0, delta = 0;  // deg, deg/s, deg
+};
+ShipState ship_step(const Params& p, const ShipState& x, double command, double t);
 
 // The outcome of a batch run.
 struct RunResult {

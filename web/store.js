@@ -64,8 +64,8 @@ export const onStreamEvent = (fn) => eventListeners.push(fn);
 // A session's state as the server answered it (GET, POST, PATCH, PUT,
 // control): its fields into the store, then every panel that shows them.
 export function applyAnswer(a) {
-  // A key the answer leaves out is at its default (the link's keys are
-  // listed only when the link is on).
+  // A key the answer leaves out is at its default (a key beyond the paper
+  // is listed only when it is not).
   state.params = { ...Object.fromEntries(state.order.map((r) => [r.key, r.default])), ...a.params };
   state.sensitivity = a.sensitivity;
   state.paramsVersion = a.params_version;

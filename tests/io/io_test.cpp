@@ -204,7 +204,7 @@ TEST(LinkJsonTest, TheIdealLinkAddsNothingAndALossyOneReportsEachChannel) {
   const json l = summary_to_json(lossy, r);
   ASSERT_TRUE(l.contains("link"));
   EXPECT_EQ(l["params"]["loss_tau"], 0.3);
-  EXPECT_EQ(l["params"]["loss_psi"], 0.0);  // every link key, once the link is on
+  EXPECT_FALSE(l["params"].contains("loss_psi"));  // a key beyond the paper at its default is left out
   const json& tau = l["link"]["q_tau"];
   EXPECT_GT(tau["lost"].get<long long>(), 0);
   EXPECT_EQ(tau["sent"].get<long long>(), r.metrics.link_channels[2].sent);

@@ -506,7 +506,7 @@ describe('dashboard', () => {
     await linkSays(page, 'loss_tau', 0.2);
     const detail = await getSession(id);
     assert.equal(detail.params.loss_tau, 0.2);
-    assert.equal(detail.params.loss_psi, 0, 'the other channels keep an ideal link');
+    assert.ok(!('loss_psi' in detail.params), 'the other channels keep an ideal link (a key beyond the paper at its default is left out)');
     // The panel shows the stream's counts: Q(tau) loses about a fifth of its messages, the others none.
     await page.waitForFunction(() => {
       const row = document.querySelector('#link-rows tr[data-channel="q_tau"]');
