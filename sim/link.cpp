@@ -77,6 +77,7 @@ void LinkChannel::send(long long k, double q, int message_bits) {
     return;
   }
   in_flight_.push_back({seq, k + d, q});
+  next_arrival_ = std::min(next_arrival_, k + d);
 }
 
 // The receiver: every message that has arrived, in send order; it holds the
@@ -84,10 +85,12 @@ void LinkChannel::send(long long k, double q, int message_bits) {
 // the messages arrive in send order, so the first one still on its way ends
 // the scan.
 void LinkChannel::receive(long long k) {
+  next_arrival_ = kNever;
   for (std::size_t i = head_; i < in_flight_.size(); ++i) {
     Message& m = in_flight_[i];
     if (m.seq < 0) continue;  // taken already
     if (m.arrive > k) {
+      next_arrival_ = std::min(next_arrival_, m.arrive);
       if (s_.jitter == 0) break;
       continue;
     }

@@ -99,6 +99,8 @@ class LinkChannel {
   long long since_agreed_ = 0;
   std::vector<Message> in_flight_;  // in send order; [0, head_) taken, and taken ones have seq -1
   std::size_t head_ = 0;
+  long long next_arrival_ = kNever;  // the earliest arrival on its way
+  static constexpr long long kNever = 1LL << 62;
   LinkStats stats_;
 };
 
@@ -122,16 +124,20 @@ inline double LinkChannel::step(long long k, double q, int message_bits, double 
       send(k, q, message_bits);
     }
   }
-  if (head_ < in_flight_.size()) receive(k);
+  if (next_arrival_ <= k) receive(k);
   observe(q);
   return held_;
 }
 
 // How far the receiver is from the sender's value now, and for how long.
 inline void LinkChannel::observe(double q) {
-  const double gap = std::fabs(held_ - q);
-  since_agreed_ = held_ == q ? 0 : since_agreed_ + 1;
   ++stats_.samples;
+  if (held_ == q) {  // they agree: a gap and an age of 0 add nothing
+    since_agreed_ = 0;
+    return;
+  }
+  const double gap = std::fabs(held_ - q);
+  ++since_agreed_;
   stats_.sum_abs_gap += gap;
   stats_.max_abs_gap = std::max(stats_.max_abs_gap, gap);
   stats_.sum_age += since_agreed_;

@@ -47,7 +47,7 @@ struct StepSize {
 // its own RK4 gives bit for bit the joint RK4 step of docs/MODEL.md, with small
 // states that stay in registers.
 template <std::size_t N, class S, class F>
-Vec<N, S> rk4_step(const F& f, double t, const StepSize& h, const Vec<N, S>& x) {
+[[gnu::always_inline]] inline Vec<N, S> rk4_step(const F& f, double t, const StepSize& h, const Vec<N, S>& x) {
   const Vec<N, S> k1 = f(t, x);
   const Vec<N, S> k2 = f(t + h.half, axpy(x, h.half, k1));
   const Vec<N, S> k3 = f(t + h.half, axpy(x, h.half, k2));
