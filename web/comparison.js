@@ -39,18 +39,32 @@ export function showComparison(cmp) {
     : `Comparing with the same ship where ${overridesText(cmp.overrides)}.${since}`;
   const m = state.metrics, c = cmp.metrics;
   if (!m || !c) return;
+  // With a link on either ship, its counts too (an ideal link counts 0).
+  const link = m.link || c.link ? LINK_ROWS : [];
+  const all = [...state.cmpRows, ...link];
   const rows = $('cmp-rows');
-  if (rows.children.length !== state.cmpRows.length) {
-    rows.innerHTML = state.cmpRows.map(([label, key]) => `<tr data-metric="${key}"><th scope="row">${label}</th><td></td><td></td><td></td></tr>`).join('');
+  if (rows.children.length !== all.length) {
+    rows.innerHTML = all.map(([label, key]) => `<tr data-metric="${key}"><th scope="row">${label}</th><td></td><td></td><td></td></tr>`).join('');
   }
-  state.cmpRows.forEach(([, key, whole, settled], i) => {
+  const value = (metrics, key) => {
+    if (!key.startsWith('link.')) return metrics[key];
+    const [, channel, stat] = key.split('.');
+    return metrics.link ? metrics.link[channel][stat] : 0;
+  };
+  all.forEach(([, key, whole, settled], i) => {
     const cells = rows.children[i].children;
     const none = settled && (!m.error_samples || !c.error_samples);
-    cells[1].textContent = none && !m.error_samples ? '–' : formatMetric(m[key], whole);
-    cells[2].textContent = none && !c.error_samples ? '–' : formatMetric(c[key], whole);
-    cells[3].textContent = none ? '–' : formatDiff(c[key] - m[key], whole);
+    cells[1].textContent = none && !m.error_samples ? '–' : formatMetric(value(m, key), whole);
+    cells[2].textContent = none && !c.error_samples ? '–' : formatMetric(value(c, key), whole);
+    cells[3].textContent = none ? '–' : formatDiff(value(c, key) - value(m, key), whole);
   });
 }
+
+// The link's rows of the table (docs/MODEL.md, section 14): [label, key, whole, settled].
+const LINK_ROWS = [['lost', 'lost'], ['not_sent_budget', 'not sent (budget)'], ['stale', 'stale'],
+  ['max_samples_since_agreed', 'samples behind, max']].flatMap(([stat, text]) =>
+  [['q_psi', 'Q(ψ)'], ['q_r', 'Q(r)'], ['q_tau', 'Q(τ)']].map(([channel, label]) =>
+    [`link ${label}: ${text}`, `link.${channel}.${stat}`, true, false]));
 
 export async function setComparison(method, body) {
   $('cmp-error').textContent = '';

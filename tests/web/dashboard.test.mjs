@@ -528,6 +528,11 @@ describe('dashboard', () => {
     await page.click('#cmp-ideal-link');
     await page.waitForSelector('#cmp-table:not([hidden])');
     assert.deepEqual((await getSession(id)).comparison.overrides, { budget: 0, delay: 0, jitter: 0, loss: 0 });
+    // The comparison table gains the link's rows: the main ship loses messages, the ideal one none.
+    await page.waitForSelector('#cmp-rows tr[data-metric="link.q_tau.lost"]');
+    const lostRow = await page.evaluate(() => [...document.querySelectorAll('#cmp-rows tr[data-metric="link.q_tau.lost"] td')].map((td) => td.textContent));
+    assert.ok(Number(lostRow[0]) > 0, `main ship: ${lostRow[0]} lost`);
+    assert.equal(lostRow[1], '0', 'over the ideal link nothing is lost');
     await page.screenshot({ path: path.join(artifacts, 'dashboard-link.png'), fullPage: true });
     assert.deepEqual(errors.filter((e) => !/400/.test(e)), []);  // the refused value logs its answer
     await page.close();
