@@ -3,6 +3,7 @@
 // (server/views.hpp). The one table from an error's kind to a status is here.
 #include "server/routes.hpp"
 
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 
@@ -82,6 +83,21 @@ Outcome<int> query_int(const Request& req, const char* name, int lo, int hi, int
   return Error::invalid(std::string(name) + " must be a whole number from " + std::to_string(lo) + " to " +
                             std::to_string(hi) + ".",
                         name);
+}
+
+// The sample a reconnecting client already has: its Last-Event-ID (what
+// EventSource sends by itself), or the query's last_event_id (for a client
+// that opens a new stream); -1 when neither is given.
+Outcome<long long> last_event_id(const Request& req) {
+  const bool header = req.has_header("Last-Event-ID");
+  if (!header && !req.has_param("last_event_id")) return -1LL;
+  const std::string v = header ? req.get_header_value("Last-Event-ID") : req.get_param_value("last_event_id");
+  long long k = 0;
+  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), k);
+  if (ec == std::errc() && end == v.data() + v.size() && k >= -1) return k;
+  return Error::invalid("Last-Event-ID (or last_event_id) must be the id of an event of this stream: a sample index, "
+                        "a whole number from -1.",
+                        "last_event_id");
 }
 
 void start_event_stream(Response& res) {
@@ -296,14 +312,16 @@ void Routes::streams() {
     if (!rate) return send_error(res, rate.error());
     const auto samples_per_s = query_int(req, "samples_per_s", 1, kMaxSamplesPerSecond, kDefaultSamplesPerSecond);
     if (!samples_per_s) return send_error(res, samples_per_s.error());
+    const auto after_k = last_event_id(req);
+    if (!after_k) return send_error(res, after_k.error());
     auto place = service().open_session_stream(std::move(*s));
     if (!place) return send_error(res, place.error());
     const auto period = std::chrono::nanoseconds(1'000'000'000 / *rate);
     const auto max_rows = static_cast<std::size_t>(std::max(1, (*samples_per_s + *rate - 1) / *rate));
     start_event_stream(res);
     // The head is out: the hub owns the socket from here on.
-    res.take_over = [this, p = *place, period, max_rows](int fd) {
-      c_.hub.add(fd, p.session, period, max_rows, [held = p.place]() mutable { held.reset(); });
+    res.take_over = [this, p = *place, period, max_rows, k = *after_k](int fd) {
+      c_.hub.add(fd, p.session, period, max_rows, [held = p.place]() mutable { held.reset(); }, k);
     };
   });
   http_.route("GET", R"(/api/sweeps/([0-9a-f]+)/events)", [this](const Request& req, Response& res) {

@@ -244,9 +244,10 @@ StreamHub::StreamHub(std::size_t threads) {
 StreamHub::~StreamHub() { stop(); }
 
 void StreamHub::add(int fd, std::shared_ptr<Session> session, std::chrono::nanoseconds period, std::size_t max_rows,
-                    std::function<void()> on_end) {
+                    std::function<void()> on_end, long long after_k) {
   auto s = std::make_shared<HubStream>();
   s->fd = fd;
+  s->cursor = after_k;
   s->on_end = std::move(on_end);
   s->period = period;
   const std::size_t h = std::hash<std::string>{}(session->id());

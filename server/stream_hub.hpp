@@ -77,8 +77,10 @@ class StreamHub {
   // for events of `session` at `period` with at most `max_rows` rows each;
   // closes it when the stream ends (the client left, was too slow, the
   // session ended, or the hub stopped), then calls `on_end`.
+  // `after_k`: the sample the client already has (its Last-Event-ID; -1:
+  // none): the stream continues with the samples after it.
   void add(int fd, std::shared_ptr<Session> session, std::chrono::nanoseconds period, std::size_t max_rows,
-           std::function<void()> on_end);
+           std::function<void()> on_end, long long after_k = -1);
   // Takes over `fd` likewise for events that `poll` makes, asked at most
   // once every `period` (a sweep's progress): it ends after the event poll
   // calls the last, or when poll says its subject is gone.

@@ -169,7 +169,9 @@ json stream_event_json(const std::string& id, const std::string& label, const St
 
 const std::string& StreamEventWriter::write(const std::string& id, const std::string& label, const StreamBatch& b) {
   stream_event_into(as_object(doc_), id, label, b);
-  text_.assign("data: ");
+  // The event's id is the sample index of its last row: a client that
+  // reconnects with it (Last-Event-ID) continues with the next sample.
+  text_.assign("id: ").append(std::to_string(b.last_k)).append("\ndata: ");
   text_ += doc_.dump(-1, ' ', false, json::error_handler_t::replace);
   text_ += "\n\n";
   return text_;

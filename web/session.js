@@ -42,9 +42,14 @@ export async function control(body) {
   return r;
 }
 
+// The last event's id (the sample index of its last row) and its session:
+// a stream opened again for the same session continues after it.
+let lastEvent = { session: null, id: '' };
+
 function onEvent(msg) {
   const t0 = performance.now();
   const ev = JSON.parse(msg.data);
+  if (msg.lastEventId) lastEvent = { session: state.id, id: msg.lastEventId };
   state.stats.events++;
   const s = ev.samples;
   if (s && s.t.length) {
@@ -73,7 +78,8 @@ export function openStream() {
   // server's 2000 a second), so the plots keep their density in sim time.
   const caps = state.streamCaps;
   const perSecond = Math.min(caps.samples_per_s_max, Math.round(caps.samples_per_s_default * Math.max(1, state.timeScale)));
-  const es = new EventSource(`/api/sessions/${state.id}/stream?samples_per_s=${perSecond}`);
+  const resume = lastEvent.session === state.id && lastEvent.id ? `&last_event_id=${encodeURIComponent(lastEvent.id)}` : '';
+  const es = new EventSource(`/api/sessions/${state.id}/stream?samples_per_s=${perSecond}${resume}`);
   state.es = es;
   es.onmessage = onEvent;
   es.onopen = () => banner('');

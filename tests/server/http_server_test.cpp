@@ -382,6 +382,65 @@ TEST(StreamTest, ClientCanAskForEverySampleUpToItsCap) {
   EXPECT_LE(gaps, 1);   // at most the jump from the history to live
 }
 
+// A reconnect with the id of the last event it got continues with the next
+// sample: nothing missing, nothing twice (within what the session's ring
+// still holds; the sleeps are the real stream's timing under test).
+TEST(StreamTest, AReconnectWithLastEventIdContinuesWithTheNextSample) {
+  TestServer s;
+  const Created a = create_session(s, R"({"dt": 0.01, "varsigma": 0.05, "epsilon": 0.05})");
+  const std::string path = "/api/sessions/" + a.id + "/stream?rate=20&samples_per_s=500";
+  SseReader first(s, path);
+  std::this_thread::sleep_for(500ms);
+  first.close();
+  const auto before = first.events();
+  ASSERT_FALSE(before.empty());
+  // Every event's id is the sample index of its last row.
+  for (const auto& e : before) {
+    if (!e.data["samples"]["k"].empty()) {
+      EXPECT_EQ(e.id, std::to_string(e.data["samples"]["k"].back().get<long long>()));
+    }
+  }
+  const std::string last = before.back().id;
+  ASSERT_FALSE(last.empty());
+  // The session runs on while the client is away: about 10 samples, fewer
+  // than one event's 25 rows, so the first event after the reconnect holds
+  // them all (a longer backlog is thinned like any event's rows).
+  std::this_thread::sleep_for(100ms);
+  SseReader again(s, path, last);
+  std::this_thread::sleep_for(400ms);
+  again.close();
+  // 100 samples a second under a 500/s cap: the stream sends every one, so
+  // the resumed stream's first row is the sample after the last one seen.
+  long long prev = std::stoll(last);
+  long long rows = 0;
+  for (const auto& e : again.events()) {
+    for (const auto& k : e.data["samples"]["k"]) {
+      ASSERT_EQ(k.get<long long>(), prev + 1) << "after " << prev;
+      prev = k;
+      ++rows;
+    }
+  }
+  EXPECT_GT(rows, 30);  // the missed samples and the live ones after them
+  // The same through the query (a client that opens a new stream), and a bad id is refused.
+  SseReader by_query(s, path + "&last_event_id=" + last);
+  std::this_thread::sleep_for(200ms);
+  by_query.close();
+  // It sends nothing the client had (a longer backlog is thinned, so no
+  // claim of every sample here).
+  long long after = std::stoll(last), query_rows = 0;
+  for (const auto& e : by_query.events()) {
+    for (const auto& k : e.data["samples"]["k"]) {
+      ASSERT_GT(k.get<long long>(), after);
+      after = k;
+      ++query_rows;
+    }
+  }
+  EXPECT_GT(query_rows, 0);
+  int status = 0;
+  get_json(s, path + "&last_event_id=x", &status);
+  EXPECT_EQ(status, 400);
+}
+
 TEST(StreamTest, BadStreamQueriesAreRefused) {
   TestServer s;
   const Created a = create_session(s);

@@ -106,23 +106,30 @@ class SseReader {
   struct Event {
     std::chrono::steady_clock::time_point at;
     nlohmann::json data;
+    std::string id;  // its "id:" line, if it had one
   };
 
-  SseReader(const TestServer& s, const std::string& path) : client_(s.client()) {
-    thread_ = std::thread([this, path] {
+  // `last_event_id`: sent as Last-Event-ID, as a reconnecting EventSource does.
+  SseReader(const TestServer& s, const std::string& path, const std::string& last_event_id = "")
+      : client_(s.client()) {
+    thread_ = std::thread([this, path, last_event_id] {
       std::string buffer;
-      auto res = client_.Get(path, [&](const char* data, std::size_t len) {
+      httplib::Headers headers;
+      if (!last_event_id.empty()) headers.emplace("Last-Event-ID", last_event_id);
+      auto res = client_.Get(path, headers, [&](const char* data, std::size_t len) {
         buffer.append(data, len);
         for (std::size_t end; (end = buffer.find("\n\n")) != std::string::npos;) {
           const std::string frame = buffer.substr(0, end);
           buffer.erase(0, end + 2);
+          std::string id;
           for (std::size_t pos = 0; pos < frame.size();) {
             std::size_t nl = frame.find('\n', pos);
             if (nl == std::string::npos) nl = frame.size();
             const std::string line = frame.substr(pos, nl - pos);
+            if (line.rfind("id: ", 0) == 0) id = line.substr(4);
             if (line.rfind("data: ", 0) == 0) {
               std::lock_guard lock(m_);
-              events_.push_back({std::chrono::steady_clock::now(), nlohmann::json::parse(line.substr(6))});
+              events_.push_back({std::chrono::steady_clock::now(), nlohmann::json::parse(line.substr(6)), id});
             } else if (line.rfind(": heartbeat", 0) == 0) {
               ++heartbeats_;
             }

@@ -12,8 +12,12 @@ namespace {
 
 using namespace std::chrono_literals;
 
+// The event as SSE: its id (the sample index of its last row, or where the
+// cursor stands when it has none), then its JSON.
 std::string fresh(const Session& s, const StreamBatch& b) {
-  return "data: " + stream_event_json(s.id(), s.label(), b).dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
+  const long long id = b.ks.empty() ? b.last_k : b.ks.back();
+  return "id: " + std::to_string(id) + "\ndata: " +
+         stream_event_json(s.id(), s.label(), b).dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
 }
 
 TEST(StreamEventWriterTest, ReusingItsDocumentSendsWhatAFreshBuildWould) {
