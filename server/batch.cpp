@@ -106,7 +106,7 @@ std::optional<Error> BatchRunner::cancel(const std::string& id, const std::strin
   Job& job = *it->second;
   if (!same_token(token, job.token)) {
     return Error::of(token.empty() ? ErrorKind::kUnauthorized : ErrorKind::kForbidden,
-                     "Cancelling needs 'Authorization: Bearer <token>' with the token POST /api/sweeps returned.");
+                     "Cancelling needs the token that the sweep's submission answered.");
   }
   if (job.active()) {
     job.status = JobStatus::kCancelled;

@@ -41,9 +41,13 @@ void send_json(Response& res, int status, const json& body) {
   res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
 }
 
+// The service's reasons say what is wrong in its own terms; how to say it
+// in HTTP (the header a token goes in) is added here, the one layer that
+// knows HTTP.
 void send_error(Response& res, const Error& e) {
   if (!e.params.empty()) return send_json(res, status_of(e.kind), io::errors_to_json(e.params));
-  json body = {{"error", e.message}};
+  json body = {{"error", e.kind == ErrorKind::kUnauthorized ? e.message + " Send it as 'Authorization: Bearer <token>'."
+                                                             : e.message}};
   if (!e.key.empty()) body["key"] = e.key;
   send_json(res, status_of(e.kind), body);
 }

@@ -86,8 +86,7 @@ Outcome<Authorized> Service::authorize(const std::string& id, const std::string&
   if (!s) return s.error();
   if (token.empty()) {
     return Error::of(ErrorKind::kUnauthorized,
-                     "This request changes the session: send 'Authorization: Bearer <token>' with the token that POST "
-                     "/api/sessions returned.");
+                     "This request changes the session: it needs the token that the session's creation answered.");
   }
   if (!(*s)->token_matches(token)) return Error::of(ErrorKind::kForbidden, "The token does not belong to this session.");
   (*s)->touch(now);
@@ -123,7 +122,7 @@ Outcome<SessionView> Service::set_comparison(const Authorized& a, const Override
 
 Outcome<SessionView> Service::edit_comparison(const Authorized& a, const OverridesEdit& edit) {
   auto errors = a.session().edit_comparison(edit);
-  if (!errors) return Error::of(ErrorKind::kConflict, "This session has no comparison: PUT one first.");
+  if (!errors) return Error::of(ErrorKind::kConflict, "This session has no comparison: set one first.");
   return changed(a.session(), parameter_error(std::move(*errors)));
 }
 
