@@ -189,12 +189,17 @@ double Simulation::actuate(double command, double prev) const {
 
 void Simulation::apply_live(const Params& params) {
   const bool servo_before = servo_on();
-  // Rows that set others (chi, ship) first: the keys they set are live rows
-  // too and then take their own values.
+  // Rows that set others (chi, ship) first, then the rest take their own
+  // values; a key that takes effect on reset keeps the value this run
+  // started with, even when a live row (ship) sets it.
+  const Params before = params_;
   for (int pass = 0; pass < 2; ++pass) {
     for (const ParamSpec& spec : param_table()) {
       if (spec.live && (spec.sets.empty() ? 1 : 0) == pass) spec.set(params_, spec.get(params));
     }
+  }
+  for (const ParamSpec& spec : param_table()) {
+    if (!spec.live) spec.set(params_, spec.get(before));
   }
   derive_constants();
   // A servo switched on live starts from the rudder applied now, toward the

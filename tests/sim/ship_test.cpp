@@ -98,6 +98,21 @@ TEST(Ships, AWrongBeliefOfBChangesTheRunAndTheRightOneDoesNot) {
   EXPECT_NE(a.metrics.rms_heading_error, c.metrics.rms_heading_error);
 }
 
+TEST(Ships, AShipChosenLiveLeavesTheRunsStartToTheNextReset) {
+  Params p;
+  Simulation sim(p);
+  for (int k = 0; k < 100; ++k) sim.step();
+  Params next = p;
+  ASSERT_FALSE(set_param_from_text(next, "ship", "frigate-9").has_value());
+  ASSERT_EQ(next.psi0, 0);
+  sim.apply_live(next);
+  EXPECT_EQ(sim.params().K, 0.18);            // live: the hull now
+  EXPECT_EQ(sim.params().ship, Ship::kFrigate9);
+  EXPECT_EQ(sim.params().psi0, p.psi0);       // on reset: as the run started
+  EXPECT_EQ(sim.params().duration, p.duration);
+  EXPECT_EQ(sim.params().dt, p.dt);
+}
+
 TEST(Ships, TheCourseChangeIsSmoothWithItsDerivatives) {
   Params p;
   p.scenario = Scenario::kCourseChange;

@@ -217,6 +217,30 @@ describe('dashboard', () => {
     await page.close();
   });
 
+  it('a real hull: choosing the frigate sets its keys, and a reset starts its course change', async () => {
+    const { page, errors } = await openPage(`${base}/`);
+    const id = await sessionId(page);
+    await page.click('#group-advanced-box summary');
+    await page.selectOption('#param-ship', 'frigate-9');
+    await linkSays(page, 'ship', 'frigate-9');
+    const d = (await getSession(id));
+    // MSS's frigate at 9 m/s, in degrees (docs/MODEL.md, section 15), and its manoeuvre.
+    assert.equal(d.params.K, 0.18);
+    assert.equal(d.params.T, 27);
+    assert.equal(d.params.rudder_time_constant, 1);
+    assert.equal(d.params.scenario, 'course-change');
+    assert.equal(await page.inputValue('#param-T'), '27');
+    // The start (psi0, r0) and the run length wait for a reset.
+    assert.match(await page.textContent('#pending'), /psi0 = 0/);
+    await page.click('#btn-reset');
+    await page.waitForFunction(() => document.getElementById('pending').hidden);
+    const after = await getSession(id);
+    assert.equal(after.params.psi0, 0);
+    assert.ok(Math.abs(after.sample.psi) < 1, `the frigate starts on course 0 (psi ${after.sample.psi})`);
+    assert.deepEqual(errors, []);
+    await page.close();
+  });
+
   it('pause stops sim-time and reset returns it to 0', async () => {
     const { page } = await openPage(`${base}/`);
     await sleep(1200);
