@@ -58,7 +58,7 @@ template <std::size_t N, class S, class F>
 }
 
 // Plant (eqs. 1-2) with the rudder u held: x = (psi, r).
-Vec<2> advance_plant(const NorrbinModel& m, const Disturbance& omega, double u, double t,
+[[gnu::always_inline]] inline Vec<2> advance_plant(const NorrbinModel& m, const Disturbance& omega, double u, double t,
                      const StepSize& h, const Vec<2>& x) {
   return rk4_step(
       [&](double ts, const Vec<2>& v) { return Vec<2>{v[1], m.f(v[1], omega(ts)) + m.b * u}; }, t,
