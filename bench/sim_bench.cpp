@@ -140,7 +140,23 @@ void BM_SampleLockstep(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// A loop's snapshot and its restore (sim/snapshot.hpp), the unit of a
+// journal's periodic save: time of each, and the bytes.
+void BM_SnapshotAndRestore(benchmark::State& state) {
+  usv::Simulation sim{usv::Params{}};
+  for (long long k = 0; k < 20000; ++k) sim.step();
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    const std::vector<std::uint8_t> snap = sim.snapshot();
+    bytes = snap.size();
+    auto restored = usv::Simulation::restore(snap);
+    benchmark::DoNotOptimize(restored->sample().psi);
+  }
+  state.counters["bytes"] = static_cast<double>(bytes);
+}
+
 BENCHMARK(BM_SampleHandLoop)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SnapshotAndRestore)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SampleLibrary)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SampleLibraryLink)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SampleLockstep)->Unit(benchmark::kMillisecond);

@@ -76,6 +76,13 @@ class LinkChannel {
   void set_settings(const LinkSettings& s);
   double held() const { return held_; }
   const LinkStats& stats() const { return stats_; }
+  // Every field, for a snapshot (sim/snapshot.hpp): written or read.
+  template <class Archive>
+  void fields(Archive& ar) {
+    ar.raw(s_), ar.raw(rng_), ar.raw(p_gb_), ar.raw(p_bg_), ar.raw(bad_), ar.raw(depth_), ar.raw(tokens_);
+    ar.raw(bits_), ar.raw(last_sent_), ar.raw(held_), ar.raw(held_seq_), ar.raw(next_seq_), ar.raw(since_agreed_);
+    ar.vec(in_flight_), ar.raw(head_), ar.raw(next_arrival_), ar.raw(stats_);
+  }
 
  private:
   struct Message {

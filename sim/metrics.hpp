@@ -76,6 +76,14 @@ class MetricsAccumulator {
   // Folds in one sample computed with these settings.
   [[gnu::always_inline]] void add(const Sample& s, const Params& p, double b);
   Metrics result() const;
+  // Every field but the lemma's constants, for a snapshot (sim/snapshot.hpp).
+  template <class Archive>
+  void fields(Archive& ar) {
+    ar.raw(m_), ar.raw(exec_tau_), ar.raw(exec_q_tau_), ar.raw(prev_q_psi_), ar.raw(prev_q_r_), ar.raw(prev_q_tau_);
+    ar.raw(coder_psi_), ar.raw(coder_r_), ar.raw(coder_tau_), ar.vec(window_), ar.raw(window_samples_);
+    ar.raw(window_stride_), ar.raw(window_countdown_), ar.raw(sum_sq_error_), ar.raw(max_theta_sq_), ar.raw(epsilon_);
+    ar.raw(inv_eps_), ar.raw(inv_eps2_);
+  }
 
  private:
   // One channel's coder: its fixed-length size for the step in force and the

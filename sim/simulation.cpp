@@ -1,8 +1,11 @@
 #include "sim/simulation.hpp"
 
+#include "sim/snapshot.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 #include <Eigen/Core>
@@ -146,6 +149,47 @@ void Simulation::derive_constants() {
   eso_gains_ = EsoGains::from(params_.epsilon);
   link_bits_ = {fixed_bits(params_.chi_psi, kSpanPsi), fixed_bits(params_.chi_r, kSpanR),
                 fixed_bits(params_.chi_tau, kSpanTau)};
+}
+
+// Every field of the loop, in one order, for snapshot() and restore().
+template <class Archive>
+void Simulation::fields(Archive& ar) {
+  ar.raw(params_), ar.raw(model_), ar.raw(omega_), ar.raw(gains_), ar.raw(eso_gains_), ar.raw(total_steps_);
+  ar.raw(designs_), ar.raw(held_), ar.raw(u_prev_), ar.raw(link_on_);
+  for (LinkChannel& c : link_) c.fields(ar);
+  ar.raw(link_bits_), ar.raw(uc_), ar.raw(uc_prev_), ar.raw(delta_), ar.raw(delta_c_), ar.raw(b_controller_);
+  ar.raw(sample_);
+  metrics_.fields(ar);
+  ar.raw(status_);
+  ar.str(reason_);
+}
+
+namespace {
+// What a snapshot's bytes start with: a tag, a version and the sizes of the
+// records it copies whole, so that another build's bytes are refused.
+struct SnapshotHeader {
+  char tag[8] = {'U', 'S', 'V', 'S', 'N', 'A', 'P', '1'};
+  std::uint32_t sizes[5] = {sizeof(Params), sizeof(Sample), sizeof(Metrics), sizeof(LinkStats), sizeof(double)};
+};
+}  // namespace
+
+std::vector<std::uint8_t> Simulation::snapshot() const {
+  SnapshotWriter w;
+  SnapshotHeader h;
+  w.raw(h);
+  const_cast<Simulation*>(this)->fields(w);  // fields() only reads in a writer
+  return w.take();
+}
+
+std::optional<Simulation> Simulation::restore(const std::vector<std::uint8_t>& bytes) {
+  SnapshotReader r(bytes);
+  SnapshotHeader h, expect;
+  r.raw(h);
+  if (!r.ok() || std::memcmp(&h, &expect, sizeof h) != 0) return std::nullopt;
+  Simulation sim{Params{}};
+  sim.fields(r);
+  if (!r.done()) return std::nullopt;
+  return sim;
 }
 
 Metrics Simulation::metrics() const {

@@ -17,7 +17,10 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "sim/blocks.hpp"
 #include "sim/link.hpp"
@@ -50,12 +53,20 @@ class Simulation {
   // Number of samples a batch run of params().duration records minus one.
   long long total_steps() const { return total_steps_; }
 
+  // The loop's whole state, exact to the bit: a restore continues the same
+  // run (sim/snapshot.hpp). For this build only: restore() answers nullopt
+  // for bytes that are not a snapshot of this build's layout.
+  std::vector<std::uint8_t> snapshot() const;
+  static std::optional<Simulation> restore(const std::vector<std::uint8_t>& bytes);
+
   // Beyond this magnitude any state counts as diverged.
   static constexpr double kDivergenceLimit = 1e6;
 
  private:
   void compute_sample();
   void derive_constants();
+  template <class Archive>
+  void fields(Archive& ar);
   double link_step(std::size_t c, double q);
   double actuate(double command, double prev) const;
   double saturate(double command) const;

@@ -1,7 +1,7 @@
 include(GoogleTest)
 
 # sim tests link only the sim library and GoogleTest: that proves sim is pure.
-add_executable(sim_tests sim/blocks_test.cpp sim/simulation_test.cpp sim/params_test.cpp sim/channels_test.cpp sim/sweep_test.cpp sim/link_test.cpp sim/ship_test.cpp
+add_executable(sim_tests sim/blocks_test.cpp sim/simulation_test.cpp sim/params_test.cpp sim/channels_test.cpp sim/sweep_test.cpp sim/link_test.cpp sim/ship_test.cpp sim/snapshot_test.cpp
                          sim/comparison_test.cpp)
 target_link_libraries(sim_tests PRIVATE usv_sim Eigen3::Eigen GTest::gtest_main usv_options)
 gtest_discover_tests(sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
