@@ -22,7 +22,9 @@ gtest_discover_tests(cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # The CLI as a user runs it: exit codes, files written or not.
 add_test(NAME cli.usv_sim COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.sh $<TARGET_FILE:usv-sim>)
 add_test(NAME cli.usv_server_flags COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/server_flags_test.sh $<TARGET_FILE:usv-server>)
-set_tests_properties(cli.usv_sim cli.usv_server_flags PROPERTIES LABELS unit)
+# The paper's runs against the sums of what usv-sim wrote before the link existed.
+add_test(NAME cli.paper_outputs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/paper_outputs_test.sh $<TARGET_FILE:usv-sim>)
+set_tests_properties(cli.usv_sim cli.usv_server_flags cli.paper_outputs PROPERTIES LABELS unit)
 
 add_executable(server_tests server/http_server_test.cpp server/http_message_test.cpp server/static_files_test.cpp server/session_manager_test.cpp server/comparison_test.cpp server/stream_writer_test.cpp server/stream_hub_test.cpp
                             server/experiment_test.cpp server/service_test.cpp server/units_test.cpp)
