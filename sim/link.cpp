@@ -6,17 +6,17 @@
 namespace usv {
 
 LinkSettings link_settings(const Params& p, LinkChannelId c) {
-  switch (c) {
-    case LinkChannelId::kPsi:
-      return {static_cast<long long>(p.delay_psi), static_cast<long long>(p.jitter_psi), p.loss_psi, p.burst_psi,
-              p.budget_psi};
-    case LinkChannelId::kR:
-      return {static_cast<long long>(p.delay_r), static_cast<long long>(p.jitter_r), p.loss_r, p.burst_r, p.budget_r};
-    case LinkChannelId::kTau:
-      break;
-  }
-  return {static_cast<long long>(p.delay_tau), static_cast<long long>(p.jitter_tau), p.loss_tau, p.burst_tau,
-          p.budget_tau};
+  // Each channel's keys, in LinkChannelId order.
+  struct Keys {
+    double Params::*delay, Params::*jitter, Params::*loss, Params::*burst, Params::*budget;
+  };
+  static constexpr Keys kKeys[] = {
+      {&Params::delay_psi, &Params::jitter_psi, &Params::loss_psi, &Params::burst_psi, &Params::budget_psi},
+      {&Params::delay_r, &Params::jitter_r, &Params::loss_r, &Params::burst_r, &Params::budget_r},
+      {&Params::delay_tau, &Params::jitter_tau, &Params::loss_tau, &Params::burst_tau, &Params::budget_tau}};
+  const Keys& k = kKeys[static_cast<std::size_t>(c)];
+  return {static_cast<long long>(p.*k.delay), static_cast<long long>(p.*k.jitter), p.*k.loss, p.*k.burst,
+          p.*k.budget};
 }
 
 bool link_active(const Params& p) {
@@ -29,8 +29,7 @@ bool link_active(const Params& p) {
 LinkChannel::LinkChannel(const LinkSettings& s, std::uint64_t seed, double q, int message_bits)
     : rng_(seed), last_sent_(q), held_(q) {
   bits_ = message_bits;
-  set_settings(s);
-  tokens_ = depth_;
+  set_settings(s);  // the bucket starts full
   observe(q);
 }
 
@@ -46,7 +45,7 @@ void LinkChannel::set_settings(const LinkSettings& s) {
   }
   // A bucket switched on starts full; a changed budget keeps its tokens up
   // to its new depth.
-  depth_ = std::max(s_.budget / 10.0, static_cast<double>(bits_));
+  resize_bucket(bits_);
   tokens_ = bucket_was_on ? std::min(tokens_, depth_) : depth_;
 }
 

@@ -90,6 +90,11 @@ class LinkChannel {
     long long arrive;  // sample of arrival
     double value;
   };
+  // The bucket's depth for messages of `bits`: max(budget / 10, bits).
+  void resize_bucket(int bits) {
+    bits_ = bits;
+    depth_ = std::max(s_.budget / 10.0, static_cast<double>(bits));
+  }
   void send(long long k, double q, int message_bits);
   void receive(long long k);
   void take(long long seq, double value);
@@ -117,10 +122,7 @@ inline double LinkChannel::step(long long k, double q, int message_bits, double 
   // The sender: a message when its value differs from the last one it sent,
   // if the bucket (refilled first) holds its bits.
   if (s_.budget > 0) {
-    if (message_bits != bits_) {  // the step changed: the depth with it
-      bits_ = message_bits;
-      depth_ = std::max(s_.budget / 10.0, static_cast<double>(message_bits));
-    }
+    if (message_bits != bits_) resize_bucket(message_bits);  // the step changed: the depth with it
     tokens_ = std::min(depth_, tokens_ + s_.budget * dt);
   }
   if (q != last_sent_) {

@@ -104,6 +104,11 @@ std::string describe_divergence(const char* what, double value, double t) {
   return os.str();
 }
 
+// The command saturated at the rudder's limit (0: none), sections 8 and 15.
+double saturated(const Params& p, double command) {
+  return p.rudder_limit > 0 ? std::clamp(command, -p.rudder_limit, p.rudder_limit) : command;
+}
+
 }  // namespace
 
 ShipState ship_step(const Params& p, const ShipState& x, double command, double t) {
@@ -111,9 +116,8 @@ ShipState ship_step(const Params& p, const ShipState& x, double command, double 
   const Disturbance omega = Disturbance::from(p);
   const StepSize h(p.dt);
   if (p.rudder_time_constant > 0) {
-    const double delta_c = p.rudder_limit > 0 ? std::clamp(command, -p.rudder_limit, p.rudder_limit) : command;
-    const Vec<3> y = advance_plant_servo(m, omega, delta_c, 1.0 / p.rudder_time_constant, p.rudder_rate_limit, t, h,
-                                         {x.psi, x.r, x.delta});
+    const Vec<3> y = advance_plant_servo(m, omega, saturated(p, command), 1.0 / p.rudder_time_constant,
+                                         p.rudder_rate_limit, t, h, {x.psi, x.r, x.delta});
     return {y[0], y[1], y[2]};
   }
   const Vec<2> y = advance_plant(m, omega, command, t, h, {x.psi, x.r});
@@ -201,29 +205,30 @@ Metrics Simulation::metrics() const {
   return m;
 }
 
+// Channel c's link starts at this sample with the sender's value q
+// (section 14, rule 1), its generator seeded with link_seed + c.
+void Simulation::start_link(std::size_t c, double q) {
+  const auto seed = static_cast<std::uint64_t>(params_.link_seed) + c;
+  link_[c] = LinkChannel(link_settings(params_, static_cast<LinkChannelId>(c)), seed, q, link_bits_[c]);
+}
+
 // The value channel c's receiver holds at this sample, given the sender's q
 // (section 14): the first sample starts the channel.
 double Simulation::link_step(std::size_t c, double q) {
   if (sample_.k == 0) {
-    const auto seed = static_cast<std::uint64_t>(params_.link_seed) + c;
-    link_[c] = LinkChannel(link_settings(params_, static_cast<LinkChannelId>(c)), seed, q, link_bits_[c]);
+    start_link(c, q);
     return q;
   }
   return link_[c].step(sample_.k, q, link_bits_[c], params_.dt);
 }
 
-// The command saturated at the rudder's limit (0: none).
-double Simulation::saturate(double command) const {
-  const double limit = params_.rudder_limit;
-  return limit > 0 ? std::clamp(command, -limit, limit) : command;
-}
+double Simulation::saturate(double command) const { return saturated(params_, command); }
 
 // The actuator's optional limits on a command (section 8), from the last
 // rudder `prev`.
 double Simulation::actuate(double command, double prev) const {
   const Params& p = params_;
-  double u = command;
-  if (p.rudder_limit > 0) u = std::clamp(u, -p.rudder_limit, p.rudder_limit);
+  double u = saturated(p, command);
   if (p.rudder_rate_limit > 0 && sample_.k > 0) {
     const double du = p.rudder_rate_limit * p.dt;
     u = std::clamp(u, prev - du, prev + du);
@@ -260,11 +265,10 @@ void Simulation::apply_live(const Params& params) {
   if (on) {
     const double q[] = {sample_.q_psi, sample_.q_r, sample_.q_tau};
     for (std::size_t c = 0; c < 3; ++c) {
-      const LinkSettings settings = link_settings(params_, static_cast<LinkChannelId>(c));
       if (link_on_) {
-        link_[c].set_settings(settings);
+        link_[c].set_settings(link_settings(params_, static_cast<LinkChannelId>(c)));
       } else {
-        link_[c] = LinkChannel(settings, static_cast<std::uint64_t>(params_.link_seed) + c, q[c], link_bits_[c]);
+        start_link(c, q[c]);
       }
     }
   }

@@ -67,6 +67,7 @@ class Simulation {
   void derive_constants();
   template <class Archive>
   void fields(Archive& ar);
+  void start_link(std::size_t c, double q);
   double link_step(std::size_t c, double q);
   double actuate(double command, double prev) const;
   double saturate(double command) const;
