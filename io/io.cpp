@@ -157,6 +157,7 @@ json schema_to_json(const Params& defaults) {
                 {"unit", spec.unit},
                 {"description", spec.description},
                 {"apply", spec.live ? "live" : "on-reset"}};
+    if (is_link_key(spec.key)) row["group"] = "link";  // the dashboard's link panel
     if (spec.type == ParamType::kChoice) {
       row["type"] = "choice";
       row["choices"] = json::array();

@@ -57,13 +57,6 @@ constexpr std::array<std::string_view, 3> k_budget_channels = {"budget_psi", "bu
 // The ships of docs/MODEL.md, section 15: MSS's Norrbin parameters (rad)
 // converted to degrees (a = n3 (pi/180)^2, n1 = 1), MSS's actuator, a course
 // change that suits the hull and gains chosen for it.
-struct ShipPreset {
-  double K, T, a, rudder_limit, rudder_rate_limit, rudder_time_constant;
-  double c1, c2, varsigma, epsilon;
-  Scenario scenario;
-  double course_change, course_time;
-  double psi0, r0, duration;
-};
 constexpr double kDegPerRad = 57.295779513082320876798;
 constexpr double n3_to_a(double n3) { return n3 / (kDegPerRad * kDegPerRad); }
 // The hulls' gains, by the paper's rules (c1, c2 > 0, eqs. 15 and 18; a
@@ -73,11 +66,29 @@ constexpr double n3_to_a(double n3) { return n3 / (kDegPerRad * kDegPerRad); }
 // servo, the heading loop (c1 = 0.2/s) below it; with chi = 0.002 every hull's
 // command stays within 11 deg of its 30 deg limit (docs/MODEL.md, section 15).
 constexpr double kHullC1 = 0.2, kHullC2 = 0.5, kHullVarsigma = 0.5, kHullEpsilon = 0.5;
-ShipPreset hull(double K, double T, double n3) {
-  return {K, T, n3_to_a(n3), 30, 10, 1, kHullC1, kHullC2, kHullVarsigma, kHullEpsilon, Scenario::kCourseChange,
-          20, 30, 0, 0, 200};
+// A hull's setting: the paper's parameters with the keys a ship sets
+// (kShipKeys) changed.
+Params hull(double K, double T, double n3) {
+  Params h;
+  h.K = K;
+  h.T = T;
+  h.a = n3_to_a(n3);
+  h.rudder_limit = 30;
+  h.rudder_rate_limit = 10;
+  h.rudder_time_constant = 1;
+  h.c1 = kHullC1;
+  h.c2 = kHullC2;
+  h.varsigma = kHullVarsigma;
+  h.epsilon = kHullEpsilon;
+  h.scenario = Scenario::kCourseChange;
+  h.course_change = 20;
+  h.course_time = 30;
+  h.psi0 = 0;
+  h.r0 = 0;
+  h.duration = 200;
+  return h;
 }
-ShipPreset ship_preset(Ship s) {
+Params ship_setting(Ship s) {
   // MSS's frigate.m (U, K, T, n3 at 6, 9, 12 m/s) and zeefakkel.m (K, T at
   // 4 m/s, n3 = 0.4): Van Amerongen (1982).
   switch (s) {
@@ -87,31 +98,18 @@ ShipPreset ship_preset(Ship s) {
     case Ship::kZeefakkel4: return hull(0.37, 33, 0.4);
     case Ship::kPaper: break;
   }
-  const Params paper;
-  return {paper.K, paper.T, paper.a, paper.rudder_limit, paper.rudder_rate_limit, paper.rudder_time_constant,
-          paper.c1, paper.c2, paper.varsigma, paper.epsilon, paper.scenario, paper.course_change, paper.course_time,
-          paper.psi0, paper.r0, paper.duration};
+  return Params{};
 }
 
+// The ship row's setter: the keys of kShipKeys take the ship's values,
+// through their own rows.
 void apply_ship(Params& p, Ship s) {
-  const ShipPreset x = ship_preset(s);
+  const Params x = ship_setting(s);
+  for (std::string_view key : kShipKeys) {
+    const ParamSpec& spec = *find_param(key);
+    spec.set(p, spec.get(x));
+  }
   p.ship = s;
-  p.K = x.K;
-  p.T = x.T;
-  p.a = x.a;
-  p.rudder_limit = x.rudder_limit;
-  p.rudder_rate_limit = x.rudder_rate_limit;
-  p.rudder_time_constant = x.rudder_time_constant;
-  p.c1 = x.c1;
-  p.c2 = x.c2;
-  p.varsigma = x.varsigma;
-  p.epsilon = x.epsilon;
-  p.scenario = x.scenario;
-  p.course_change = x.course_change;
-  p.course_time = x.course_time;
-  p.psi0 = x.psi0;
-  p.r0 = x.r0;
-  p.duration = x.duration;
 }
 
 constexpr bool kLive = true;
@@ -236,11 +234,16 @@ Params with_values(const Params& p, std::span<const ParamValue> values) {
   return out;
 }
 
-bool beyond_the_paper(std::string_view key) {
+bool is_link_key(std::string_view key) {
   for (std::string_view prefix : {"delay", "jitter", "loss", "burst", "budget"}) {
     if (key.starts_with(prefix)) return true;
   }
-  for (std::string_view k : {"link_seed", "ship", "rudder_time_constant", "b_controller", "course_change", "course_time"}) {
+  return key == "link_seed";
+}
+
+bool beyond_the_paper(std::string_view key) {
+  if (is_link_key(key)) return true;
+  for (std::string_view k : {"ship", "rudder_time_constant", "b_controller", "course_change", "course_time"}) {
     if (key == k) return true;
   }
   return false;

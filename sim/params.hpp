@@ -115,6 +115,9 @@ std::span<const ParamSpec> param_table();
 // of section 15). A parameter object leaves such a key out while it is at
 // its default, so that the paper's runs write what they wrote before.
 bool beyond_the_paper(std::string_view key);
+// A key of the link (section 14): delay, jitter, loss, burst, budget (for
+// all channels or one) and link_seed.
+bool is_link_key(std::string_view key);
 
 // The row for `key`, or nullptr.
 const ParamSpec* find_param(std::string_view key);

@@ -7,8 +7,6 @@ import { renderEquations } from './equations.js';
 const MAIN_KEYS = ['chi', 'c1', 'c2', 'varsigma', 'epsilon'];
 const CHANNEL_KEYS = ['chi_psi', 'chi_r', 'chi_tau'];  // in a "per channel" disclosure under chi
 const DISTURBANCE_KEYS = ['omega_bias', 'omega_amp', 'omega_period'];
-// The link's keys (docs/MODEL.md, section 14), in a disclosure of their own.
-const isLinkKey = (key) => /^(delay|jitter|loss|burst|budget)(_|$)/.test(key) || key === 'link_seed';
 
 const isLog = (row) => row.min >= 0 && row.max / Math.max(row.min, row.step) >= 1000;
 const LOG_STEPS = 1000;
@@ -35,7 +33,7 @@ export function buildControls() {
       continue;
     }
     const group = MAIN_KEYS.includes(row.key) ? 'group-main' : CHANNEL_KEYS.includes(row.key) ? 'group-channels'
-      : DISTURBANCE_KEYS.includes(row.key) ? 'group-disturbance' : isLinkKey(row.key) ? 'group-link' : 'group-advanced';
+      : DISTURBANCE_KEYS.includes(row.key) ? 'group-disturbance' : row.group === 'link' ? 'group-link' : 'group-advanced';
     const div = document.createElement('div');
     div.className = 'param';
     div.dataset.key = row.key;
