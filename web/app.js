@@ -127,6 +127,7 @@ async function main() {
   state.plots.onShown = () => { state.dirty = true; };
   state.paperParams = schema.paper;
   state.cmpRows = comparisonRows(schema.metrics);
+  state.channels = schema.metrics.channels;
   initBatchViews({ api, state, uPlot: window.uPlot, patch, setComparison });
   $('lemmas-box').addEventListener('toggle', () => { state.plots.resize(); state.dirty = true; });
   const follow = new URLSearchParams(location.search).get('session');

@@ -40,7 +40,7 @@ export function showComparison(cmp) {
   const m = state.metrics, c = cmp.metrics;
   if (!m || !c) return;
   // With a link on either ship, its counts too (an ideal link counts 0).
-  const link = m.link || c.link ? LINK_ROWS : [];
+  const link = m.link || c.link ? linkRows() : [];
   const all = [...state.cmpRows, ...link];
   const rows = $('cmp-rows');
   if (rows.children.length !== all.length) {
@@ -60,11 +60,12 @@ export function showComparison(cmp) {
   });
 }
 
-// The link's rows of the table (docs/MODEL.md, section 14): [label, key, whole, settled].
-const LINK_ROWS = [['lost', 'lost'], ['not_sent_budget', 'not sent (budget)'], ['stale', 'stale'],
-  ['max_samples_since_agreed', 'samples behind, max']].flatMap(([stat, text]) =>
-  [['q_psi', 'Q(ψ)'], ['q_r', 'Q(r)'], ['q_tau', 'Q(τ)']].map(([channel, label]) =>
-    [`link ${label}: ${text}`, `link.${channel}.${stat}`, true, false]));
+// The link's rows of the table (docs/MODEL.md, section 14), one a statistic
+// and channel (the schema's channels): [label, key, whole, settled].
+const LINK_STATS = [['lost', 'lost'], ['not_sent_budget', 'not sent (budget)'], ['stale', 'stale'],
+  ['max_samples_since_agreed', 'samples behind, max']];
+const linkRows = () => LINK_STATS.flatMap(([stat, text]) => state.channels.map(({ suffix, label }) =>
+  [`link ${label}: ${text}`, `link.${suffix}.${stat}`, true, false]));
 
 export async function setComparison(method, body) {
   $('cmp-error').textContent = '';

@@ -1,8 +1,7 @@
 // "The link" panel (docs/MODEL.md, section 14): what each channel's link
 // did, from the stream's metrics.link (present only when the link is on).
-import { $, onStreamEvent } from './store.js';
+import { $, state, onStreamEvent } from './store.js';
 
-const CHANNELS = [['q_psi', 'Q(ψ)'], ['q_r', 'Q(r)'], ['q_tau', 'Q(τ)']];
 const COUNTS = ['sent', 'lost', 'not_sent_budget', 'stale', 'delivered'];
 const num = (v, digits) => (Number.isInteger(v) ? String(v) : v.toPrecision(digits));
 
@@ -12,7 +11,7 @@ function showLink(ev) {
   $('link-status').textContent = link ? 'Since the run started (a reset starts the counts again):'
     : 'The link is the paper’s ideal one: every message arrives at once. Give a channel a delay, a loss or a budget below.';
   if (!link) return;
-  $('link-rows').replaceChildren(...CHANNELS.map(([key, label]) => {
+  $('link-rows').replaceChildren(...state.channels.map(({ suffix: key, label }) => {
     const c = link[key], tr = document.createElement('tr');
     tr.dataset.channel = key;
     const th = document.createElement('th');

@@ -12,6 +12,7 @@ export const state = {
   streamCaps: null,  // the stream's rate and size limits
   paperParams: null, // the paper's setting
   cmpRows: [],       // the comparison table's rows, from the schema's metric table
+  channels: [],      // the quantized channels, {suffix, label}, from the same table
   // The session shown.
   id: null,
   token: null,       // null when following: read-only
