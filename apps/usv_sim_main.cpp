@@ -97,7 +97,7 @@ int run_sweep(const Params& base, const std::vector<usv::SweepAxis>& axes, const
   if (auto errors = usv::sweep_params(base, axes, compare, runs); !errors.empty()) return fail_usage(errors);
   // The link's columns by the whole sweep's runs, not a shard's: every shard
   // prints the same columns.
-  const bool with_link = usv::sweep_has_link(runs, compare);
+  const bool with_link = usv::runs_have_link(runs, compare);
   // This shard's slice: runs [shard n / shards, (shard + 1) n / shards).
   const long long all = static_cast<long long>(runs.size());
   runs = std::vector<Params>(runs.begin() + shard * all / shards, runs.begin() + (shard + 1) * all / shards);
@@ -133,6 +133,19 @@ int run_sweep(const Params& base, const std::vector<usv::SweepAxis>& axes, const
   }
   std::fwrite(out.data(), 1, out.size(), stdout);
   return 0;
+}
+
+// Whether an experiment's loops have a link that is not ideal at its start
+// or after any of its changes (a lesson may switch one on midway).
+bool experiment_has_link(const usv::Experiment& x) {
+  Params p = x.params;
+  if (usv::runs_have_link(std::span(&p, 1), x.compare)) return true;
+  for (const usv::ExperimentEvent& e : x.events) {
+    if (e.kind == usv::EventKind::kParams) p = usv::with_values(p, e.params);
+    const bool cmp = e.kind == usv::EventKind::kCompareSet || e.kind == usv::EventKind::kCompareChange;
+    if (usv::link_active(p) || (cmp && usv::link_active(e.overrides.apply(p)))) return true;
+  }
+  return false;
 }
 
 // An output stream to a file or to stdout for "-".
@@ -241,11 +254,10 @@ int main(int argc, char** argv) {
   }
 
   std::string buffer;
-  // The receivers' columns when either loop's link is not ideal.
-  const bool with_link = !experiment_path.empty()
-                             ? usv::link_active(experiment.params) ||
-                                   (experiment.compare && usv::link_active(experiment.compare->apply(experiment.params)))
-                             : usv::link_active(args.params) || (compare && usv::link_active(compare->apply(args.params)));
+  // The receivers' columns when either loop's link is not ideal at some
+  // point of the run.
+  const bool with_link = !experiment_path.empty() ? experiment_has_link(experiment)
+                                                  : usv::runs_have_link(std::span(&args.params, 1), compare);
   if (!csv_path.empty()) buffer = io::csv_header(compare.has_value(), with_link);
   auto flush_if_large = [&] {
     if (buffer.size() > (1u << 20)) {

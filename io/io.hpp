@@ -122,7 +122,7 @@ json link_to_json(const Metrics& m);
 // "spacing": "linear" | "log"} (spacing optional), checked by check_axis().
 std::optional<ParamError> axis_from_json(const json& obj, SweepAxis& out);
 // with_link: the link's columns (link_<stat>_<channel>, docs/MODEL.md section 14) after each
-// block's metrics, for a sweep whose runs have a link that is not ideal (sweep_has_link).
+// block's metrics, for a sweep whose runs have a link that is not ideal (runs_have_link).
 std::vector<std::string> sweep_columns(std::span<const std::string_view> keys, bool with_comparison,
                                        bool with_link = false);
 json sweep_row(std::span<const double> values, const RunResult& r, const RunResult* cmp, bool with_link = false);

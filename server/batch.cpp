@@ -30,7 +30,7 @@ struct BatchRunner::Job {
   std::vector<std::vector<double>> values;
   std::optional<Overrides> comparison;
   std::vector<std::string> columns;
-  bool with_link = false;  // the rows carry the link's columns (sweep_has_link)
+  bool with_link = false;  // the rows carry the link's columns
   nlohmann::json axes;
   JobStatus status = JobStatus::kQueued;
   long long next = 0;  // the next run to hand out
@@ -63,7 +63,7 @@ void BatchRunner::stop() {
 
 Outcome<SubmittedJob> BatchRunner::submit(std::vector<Params> runs, std::vector<std::vector<double>> values,
                                  std::optional<Overrides> comparison, std::vector<std::string> columns,
-                                 nlohmann::json axes, const std::string& client) {
+                                 bool with_link, nlohmann::json axes, const std::string& client) {
   const long long total = static_cast<long long>(runs.size());
   std::lock_guard lock(m_);
   if (stopping_) return Error::of(ErrorKind::kBusy, "The server is stopping.");
@@ -89,7 +89,7 @@ Outcome<SubmittedJob> BatchRunner::submit(std::vector<Params> runs, std::vector<
   job->values = std::move(values);
   job->comparison = std::move(comparison);
   job->columns = std::move(columns);
-  job->with_link = sweep_has_link(job->runs, job->comparison);
+  job->with_link = with_link;
   job->axes = std::move(axes);
   job->rows.assign(job->runs.size(), nullptr);
   if (total == 0) job->status = JobStatus::kDone;

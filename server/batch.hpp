@@ -66,11 +66,12 @@ class BatchRunner {
 
   // A job of `runs` (their swept values beside each, for the rows); refused
   // beyond the client's jobs (a client limit) or the server's (busy).
-  // Precondition: at most max_runs_per_job runs (the request's rule,
-  // checked once, in server/requests.cpp).
+  // `columns` are the rows' (io::sweep_columns), `with_link` whether they
+  // were made with the link's. Precondition: at most max_runs_per_job runs
+  // (the request's rule, checked once, in server/requests.cpp).
   Outcome<SubmittedJob> submit(std::vector<Params> runs, std::vector<std::vector<double>> values,
-                      std::optional<Overrides> comparison, std::vector<std::string> columns, nlohmann::json axes,
-                      const std::string& client);
+                      std::optional<Overrides> comparison, std::vector<std::string> columns, bool with_link,
+                      nlohmann::json axes, const std::string& client);
   // Stops a queued or running job (the runs done keep their rows), if
   // `token` is the job's: not found, unauthorized (no token) or forbidden
   // (another one) otherwise.

@@ -215,9 +215,9 @@ Outcome<SubmittedJob> Service::submit_sweep(const SweepRequest& r, const std::st
   std::vector<std::string_view> keys;
   for (const SweepAxis& a : r.axes) keys.push_back(a.spec->key);
   for (const Params& p : r.runs) values.push_back(axis_values(r.axes, p));
-  return batch_.submit(r.runs, std::move(values), r.compare,
-                       io::sweep_columns(keys, r.compare.has_value(), sweep_has_link(r.runs, r.compare)), r.axes_json,
-                       client);
+  const bool with_link = runs_have_link(r.runs, r.compare);
+  return batch_.submit(r.runs, std::move(values), r.compare, io::sweep_columns(keys, r.compare.has_value(), with_link),
+                       with_link, r.axes_json, client);
 }
 
 Outcome<SweepJobView> Service::sweep(const std::string& id, long long rows_from) const {

@@ -80,7 +80,7 @@ std::vector<ParamError> sweep_params(const Params& base, std::span<const SweepAx
   return errors;
 }
 
-bool sweep_has_link(std::span<const Params> runs, const std::optional<Overrides>& comparison) {
+bool runs_have_link(std::span<const Params> runs, const std::optional<Overrides>& comparison) {
   for (const Params& p : runs) {
     if (link_active(p) || (comparison && link_active(comparison->apply(p)))) return true;
   }

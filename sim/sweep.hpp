@@ -54,9 +54,10 @@ std::vector<double> axis_values(std::span<const SweepAxis> axes, const Params& r
 std::optional<ComparedResult> run_sweep_point(const Params& run, const std::optional<Overrides>& comparison,
                                               const std::function<bool()>& keep_going);
 
-// Whether a sweep's rows carry the link's columns: some run, or its
-// comparison, has a link that is not ideal (docs/MODEL.md, section 14).
-bool sweep_has_link(std::span<const Params> runs, const std::optional<Overrides>& comparison);
+// Whether some run, or its comparison, has a link that is not ideal
+// (docs/MODEL.md, section 14): then a sweep's rows and a run's CSV carry the
+// link's columns.
+bool runs_have_link(std::span<const Params> runs, const std::optional<Overrides>& comparison);
 
 // Every run's parameters, the first axis outermost: `base` with each axis's
 // value set (a row that sets other keys, chi, first). Each run is validated,

@@ -110,4 +110,14 @@ done
 "$sim" --shard 0/2 --summary "$tmp/noshard.json" 2>"$tmp/serr"
 check "--shard without --sweep exits 2" "[ $? -eq 2 ]"
 
+# The receivers' columns (docs/MODEL.md, section 14): not in the paper's CSV,
+# there when a link is on from the start, or switched on midway by a lesson.
+lessons=$(cd "$(dirname "$0")/../../lessons" && pwd)
+"$sim" --duration 0.01 --csv "$tmp/ideal.csv"
+check "the ideal link adds no column" "! head -1 $tmp/ideal.csv | grep -q rx_tau"
+"$sim" --duration 0.01 --loss_tau 0.1 --csv "$tmp/lossy.csv"
+check "a link adds rx_psi, rx_r, rx_tau" "head -1 $tmp/lossy.csv | grep -q ',rx_psi,rx_r,rx_tau\$'"
+"$sim" --experiment "$lessons/05-the-link.json" --every 1000 --csv "$tmp/lesson.csv"
+check "a lesson that switches a link on midway has them" "head -1 $tmp/lesson.csv | grep -q ',rx_psi,rx_r,rx_tau\$'"
+
 [ "$fails" -eq 0 ]
