@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <string>
 
+#include "sim/snapshot.hpp"
+
 namespace usv {
 
 bool shared_with_comparison(const ParamSpec& spec) { return spec.key == "dt" || spec.key == "duration"; }
@@ -100,6 +102,46 @@ void Lockstep::swap(Params& requested) {
   requested = overrides_.apply(requested);
   overrides_ = back;
   std::swap(main_, *cmp_);
+}
+
+std::vector<std::uint8_t> Lockstep::snapshot() const {
+  SnapshotWriter w;
+  std::vector<std::uint8_t> main = main_.snapshot(), cmp = cmp_ ? cmp_->snapshot() : std::vector<std::uint8_t>{};
+  std::uint8_t has_cmp = cmp_ ? 1 : 0;
+  w.vec(main), w.raw(has_cmp), w.vec(cmp);
+  std::uint64_t n = overrides_.items().size();
+  w.raw(n);
+  for (const Override& o : overrides_.items()) {
+    std::string key(o.spec->key);
+    double value = o.value;
+    w.str(key), w.raw(value);
+  }
+  long long from_k = cmp_from_k_;
+  w.raw(from_k);
+  return w.take();
+}
+
+std::optional<Lockstep> Lockstep::restore(const std::vector<std::uint8_t>& bytes) {
+  SnapshotReader r(bytes);
+  std::vector<std::uint8_t> main_bytes, cmp_bytes;
+  std::uint8_t has_cmp = 0;
+  r.vec(main_bytes), r.raw(has_cmp), r.vec(cmp_bytes);
+  std::uint64_t n = 0;
+  r.raw(n);
+  Overrides o;
+  for (std::uint64_t i = 0; i < n && r.ok(); ++i) {
+    std::string key;
+    double value = 0;
+    r.str(key), r.raw(value);
+    if (!r.ok() || o.set(key, value)) return std::nullopt;
+  }
+  long long from_k = 0;
+  r.raw(from_k);
+  if (!r.done() || has_cmp > 1) return std::nullopt;
+  std::optional<Simulation> main = Simulation::restore(main_bytes), cmp;
+  if (!main) return std::nullopt;
+  if (has_cmp == 1 && !(cmp = Simulation::restore(cmp_bytes))) return std::nullopt;
+  return Lockstep(std::move(*main), std::move(cmp), std::move(o), from_k);
 }
 
 }  // namespace usv

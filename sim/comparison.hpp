@@ -92,7 +92,16 @@ class Lockstep {
   // The sample at which the comparison was set (0 when from the start).
   long long comparison_from_k() const { return cmp_from_k_; }
 
+  // Both loops' whole state, the overrides and where the comparison was set,
+  // exact to the bit (sim/snapshot.hpp): a restore continues the same runs.
+  // restore() answers nullopt for bytes that are not such a snapshot of this
+  // build (or name a key it does not know).
+  std::vector<std::uint8_t> snapshot() const;
+  static std::optional<Lockstep> restore(const std::vector<std::uint8_t>& bytes);
+
  private:
+  Lockstep(Simulation main, std::optional<Simulation> cmp, Overrides o, long long from_k)
+      : main_(std::move(main)), cmp_(std::move(cmp)), overrides_(std::move(o)), cmp_from_k_(from_k) {}
   Simulation main_;
   std::optional<Simulation> cmp_;
   Overrides overrides_;

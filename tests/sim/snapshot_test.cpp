@@ -4,6 +4,7 @@
 
 #include <cstring>
 
+#include "sim/comparison.hpp"
 #include "sim/simulation.hpp"
 
 namespace usv {
@@ -103,6 +104,38 @@ TEST(SnapshotTest, BytesThatAreNotASnapshotAreRefused) {
   EXPECT_FALSE(Simulation::restore(other).has_value());
   std::vector<std::uint8_t> garbage(bytes.size(), 0xAB);
   EXPECT_FALSE(Simulation::restore(garbage).has_value());
+}
+
+// Both loops of a comparison set mid-run, and its overrides, carry over.
+TEST(SnapshotTest, AComparisonSetMidRunContinuesBitForBit) {
+  Params p;
+  Lockstep original(p);
+  for (int k = 0; k < 4000; ++k) original.step();
+  Overrides o;
+  ASSERT_FALSE(o.set("chi", 0.05).has_value());
+  ASSERT_FALSE(o.set("c1", 0.7).has_value());
+  original.set_comparison(o, p);
+  for (int k = 0; k < 1500; ++k) original.step();
+  const std::vector<std::uint8_t> bytes = original.snapshot();
+  std::optional<Lockstep> restored = Lockstep::restore(bytes);
+  ASSERT_TRUE(restored.has_value());
+  EXPECT_EQ(restored->snapshot(), bytes);
+  ASSERT_TRUE(restored->has_comparison());
+  EXPECT_EQ(*restored->overrides(), o);
+  EXPECT_EQ(restored->comparison_from_k(), 4000);
+  for (int k = 0; k < 2000; ++k) {
+    original.step();
+    restored->step();
+  }
+  EXPECT_TRUE(same_bits(original.main().sample(), restored->main().sample()));
+  EXPECT_TRUE(same_bits(original.comparison()->sample(), restored->comparison()->sample()));
+  EXPECT_FALSE(same_bits(original.main().sample(), original.comparison()->sample()));  // two runs, not one twice
+
+  std::vector<std::uint8_t> cut(bytes.begin(), bytes.end() - 3);
+  EXPECT_FALSE(Lockstep::restore(cut).has_value());
+  const std::optional<Lockstep> alone = Lockstep::restore(Lockstep(p).snapshot());
+  ASSERT_TRUE(alone.has_value());
+  EXPECT_FALSE(alone->has_comparison());
 }
 
 }  // namespace
