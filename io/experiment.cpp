@@ -33,23 +33,25 @@ const char* action_name(EventKind k) {
 
 }  // namespace
 
+json event_to_json(const ExperimentEvent& e) {
+  json j = {{"k", e.k}};
+  switch (e.kind) {
+    case EventKind::kParams: j["params"] = values_to_json(e.params); break;
+    case EventKind::kCompareSet: j["compare"] = overrides_to_json(e.overrides); break;
+    case EventKind::kCompareChange: j["compare_change"] = overrides_to_json(e.overrides); break;
+    case EventKind::kTimeScale: j["time_scale"] = e.time_scale; break;
+    case EventKind::kNote:
+      j["note"] = {{"title", e.title}, {"text", e.text}};
+      if (e.pause) j["note"]["pause"] = true;
+      break;
+    default: j["action"] = action_name(e.kind); break;
+  }
+  return j;
+}
+
 json experiment_to_json(const Experiment& x) {
   json events = json::array();
-  for (const ExperimentEvent& e : x.events) {
-    json j = {{"k", e.k}};
-    switch (e.kind) {
-      case EventKind::kParams: j["params"] = values_to_json(e.params); break;
-      case EventKind::kCompareSet: j["compare"] = overrides_to_json(e.overrides); break;
-      case EventKind::kCompareChange: j["compare_change"] = overrides_to_json(e.overrides); break;
-      case EventKind::kTimeScale: j["time_scale"] = e.time_scale; break;
-      case EventKind::kNote:
-        j["note"] = {{"title", e.title}, {"text", e.text}};
-        if (e.pause) j["note"]["pause"] = true;
-        break;
-      default: j["action"] = action_name(e.kind); break;
-    }
-    events.push_back(std::move(j));
-  }
+  for (const ExperimentEvent& e : x.events) events.push_back(event_to_json(e));
   json j = {{"format", kExperimentFormat}, {"version", kExperimentVersion}, {"params", params_to_json(x.params)},
             {"time_scale", x.time_scale}, {"events", std::move(events)}};
   if (!x.title.empty()) j["title"] = x.title;
@@ -57,6 +59,54 @@ json experiment_to_json(const Experiment& x) {
   if (x.compare) j["compare"] = overrides_to_json(*x.compare);
   if (x.end_k >= 0) j["end_k"] = x.end_k;
   return j;
+}
+
+std::optional<std::string> event_from_json(const json& ej, ExperimentEvent& out) {
+  if (!ej.is_object() || !ej.contains("k") || !ej["k"].is_number_integer() || ej["k"].get<long long>() < 0) {
+    return "each event is an object with k, a whole number >= 0, and one of params, action, compare, compare_change, "
+           "time_scale, note.";
+  }
+  if (ej.size() != 2) return "an event holds k and exactly one of params, action, compare, compare_change, time_scale, note.";
+  ExperimentEvent e;
+  e.k = ej["k"].get<long long>();
+  for (const auto& [key, value] : ej.items()) {
+    if (key == "k") continue;
+    if (key == "params") {
+      e.kind = EventKind::kParams;
+      if (auto err = values_from_json(value, e.params)) return err->message + ".";
+    } else if (key == "action") {
+      static const std::pair<const char*, EventKind> kActions[] = {{"reset", EventKind::kReset}, {"pause", EventKind::kPause},
+          {"resume", EventKind::kResume}, {"swap", EventKind::kSwap}, {"compare_remove", EventKind::kCompareRemove}};
+      bool found = false;
+      for (const auto& [name, kind] : kActions) {
+        if (value == name) {
+          e.kind = kind;
+          found = true;
+        }
+      }
+      if (!found) return "action must be one of reset, pause, resume, swap, compare_remove.";
+    } else if (key == "compare" || key == "compare_change") {
+      e.kind = key == "compare" ? EventKind::kCompareSet : EventKind::kCompareChange;
+      if (auto errors = overrides_from_json(value, e.overrides, false); !errors.empty()) return errors.front().message;
+    } else if (key == "time_scale") {
+      if (!value.is_number()) return "time_scale must be a number.";
+      e.kind = EventKind::kTimeScale;
+      e.time_scale = value.get<double>();
+    } else if (key == "note") {
+      e.kind = EventKind::kNote;
+      if (!value.is_object() || !value.contains("title") || !value["title"].is_string()) return "a note has a title.";
+      for (const auto& [nk, nv] : value.items()) {
+        if (nk == "title") e.title = nv.get<std::string>();
+        else if (nk == "text" && nv.is_string()) e.text = nv.get<std::string>();
+        else if (nk == "pause" && nv.is_boolean()) e.pause = nv.get<bool>();
+        else return "a note holds title, text (a string) and pause (true or false).";
+      }
+    } else {
+      return "'" + key + "' is not an event field.";
+    }
+  }
+  out = std::move(e);
+  return std::nullopt;
 }
 
 std::vector<ParamError> experiment_from_json(const json& j, Experiment& out) {
@@ -94,52 +144,8 @@ std::vector<ParamError> experiment_from_json(const json& j, Experiment& out) {
   if (j.contains("events")) {
     const json& events = j["events"];
     for (std::size_t i = 0; i < events.size(); ++i) {
-      const json& ej = events[i];
-      const std::string where = "events[" + std::to_string(i) + "]";
-      auto bad = [&](const std::string& why) { return std::vector<ParamError>{{"events", where + ": " + why}}; };
-      if (!ej.is_object() || !ej.contains("k") || !ej["k"].is_number_integer() || ej["k"].get<long long>() < 0) {
-        return bad("each event is an object with k, a whole number >= 0, and one of params, action, compare, "
-                   "compare_change, time_scale, note.");
-      }
-      if (ej.size() != 2) return bad("an event holds k and exactly one of params, action, compare, compare_change, time_scale, note.");
       ExperimentEvent e;
-      e.k = ej["k"].get<long long>();
-      for (const auto& [key, value] : ej.items()) {
-        if (key == "k") continue;
-        if (key == "params") {
-          e.kind = EventKind::kParams;
-          if (auto err = values_from_json(value, e.params)) return bad(err->message + ".");
-        } else if (key == "action") {
-          static const std::pair<const char*, EventKind> kActions[] = {{"reset", EventKind::kReset}, {"pause", EventKind::kPause},
-              {"resume", EventKind::kResume}, {"swap", EventKind::kSwap}, {"compare_remove", EventKind::kCompareRemove}};
-          bool found = false;
-          for (const auto& [name, kind] : kActions) {
-            if (value == name) {
-              e.kind = kind;
-              found = true;
-            }
-          }
-          if (!found) return bad("action must be one of reset, pause, resume, swap, compare_remove.");
-        } else if (key == "compare" || key == "compare_change") {
-          e.kind = key == "compare" ? EventKind::kCompareSet : EventKind::kCompareChange;
-          if (auto errors = overrides_from_json(value, e.overrides, false); !errors.empty()) return bad(errors.front().message);
-        } else if (key == "time_scale") {
-          if (!value.is_number()) return bad("time_scale must be a number.");
-          e.kind = EventKind::kTimeScale;
-          e.time_scale = value.get<double>();
-        } else if (key == "note") {
-          e.kind = EventKind::kNote;
-          if (!value.is_object() || !value.contains("title") || !value["title"].is_string()) return bad("a note has a title.");
-          for (const auto& [nk, nv] : value.items()) {
-            if (nk == "title") e.title = nv.get<std::string>();
-            else if (nk == "text" && nv.is_string()) e.text = nv.get<std::string>();
-            else if (nk == "pause" && nv.is_boolean()) e.pause = nv.get<bool>();
-            else return bad("a note holds title, text (a string) and pause (true or false).");
-          }
-        } else {
-          return bad("'" + key + "' is not an event field.");
-        }
-      }
+      if (auto why = event_from_json(events[i], e)) return {{"events", "events[" + std::to_string(i) + "]: " + *why}};
       x.events.push_back(std::move(e));
     }
   }

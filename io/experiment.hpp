@@ -3,6 +3,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "sim/experiment.hpp"
@@ -13,6 +15,11 @@ inline constexpr int kExperimentVersion = 1;
 inline constexpr const char* kExperimentFormat = "usv-heading-lab experiment";
 
 nlohmann::json experiment_to_json(const Experiment& x);
+// One event of an experiment's "events", both ways (the journal keeps
+// events one by one). Reading checks its form only (validate_experiment and
+// check_event check what it does); on a problem `out` is unchanged.
+nlohmann::json event_to_json(const ExperimentEvent& e);
+std::optional<std::string> event_from_json(const nlohmann::json& j, ExperimentEvent& out);
 // Reads and validates (validate_experiment) a file's JSON: an unknown key,
 // an unknown version or format, a bad value or an event out of order is an
 // error naming it, and `out` is then unchanged.
