@@ -27,6 +27,9 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 find_package(PNG REQUIRED)
+# The journal (server/journal.hpp): Debian's SQLite, and OpenSSL's SHA-256 for the tokens it keeps.
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
 # The tests and benchmarks only: GoogleTest, Google Benchmark, cpp-httplib
 # (the tests' HTTP client), libcurl (usv-load's streaming clients).
 # ./scripts/demo builds the server without them.

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <thread>
@@ -49,7 +50,26 @@ const ServerFlag kServerFlags[] = {
      255, [](ServerOptions& o, long long n) { o.server_id = static_cast<int>(n); }, nullptr},
     {{"proxy", "ADDR", "the reverse proxy's address: its X-Forwarded-For names the client for per-client limits"}},
     {{"renderer", "NAME", "how frames are drawn: osmesa or egl (default: the first of those this build has that starts)"}},
+    {{"state-dir", "DIR", "where the journal keeps the sessions across restarts, or none (default: $STATE_DIRECTORY, else "
+                          "$XDG_STATE_HOME/usv-heading-lab, else ~/.local/state/usv-heading-lab)"}},
+    {{"state-max-mb", "N", "the journal's bound in MiB: beyond it, changes are refused (503) and the runs go on"}, 1, 1048576,
+     [](ServerOptions& o, long long n) { o.state_max_bytes = n << 20; },
+     [](const ServerOptions& o) -> long long { return o.state_max_bytes >> 20; }},
 };
+
+// The state directory when --state-dir is not given: systemd's
+// StateDirectory=, else the XDG state home's, else none (empty) when even
+// HOME is unset.
+std::string default_state_dir() {
+  for (const char* var : {"STATE_DIRECTORY", "XDG_STATE_HOME", "HOME"}) {
+    const char* v = std::getenv(var);
+    if (v == nullptr || *v == '\0') continue;
+    std::string dir = v;
+    if (std::string(var) == "STATE_DIRECTORY") return dir.substr(0, dir.find(':'));  // the first, if several
+    return dir + (std::string(var) == "HOME" ? "/.local/state" : "") + "/usv-heading-lab";
+  }
+  return "";
+}
 
 // The flags as the parser and --help take them, the help of a whole-number
 // flag with its range and default.
@@ -78,6 +98,7 @@ const std::vector<cli::Flag>& flags() {
 void print_help() {
   std::cout << "usage: usv-server [--host 127.0.0.1] [--port 8080] [--web DIR] [--lessons DIR] [--max-sessions N]\n"
                "                  [--max-streams N] [--idle-timeout S] [--server-id N] [--proxy ADDR] [--renderer osmesa|egl]\n"
+               "                  [--state-dir DIR|none] [--state-max-mb N]\n"
                "                  [--<key> <value> ...] [--config FILE.json]\n\n"
                "Serves the dashboard and the API under /api; runs until SIGINT/SIGTERM.\n"
             << cli::flags_help(flags())
@@ -100,6 +121,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   usv::server::ServerOptions options;
+  options.state_dir = default_state_dir();
   options.web_dir = USV_DEFAULT_WEB_DIR;
   options.lessons_dir = USV_DEFAULT_LESSONS_DIR;
   options.defaults = args.params;
@@ -124,6 +146,9 @@ int main(int argc, char** argv) {
       options.web_dir = value;
     } else if (name == "proxy") {
       options.proxy = value;
+    } else if (name == "state-dir") {
+      if (value.empty()) errors.push_back({"state-dir", "--state-dir takes a directory, or none"});
+      options.state_dir = value == "none" ? "" : value;
     } else if (name == "renderer") {
       if (value != "osmesa" && value != "egl") errors.push_back({"renderer", "--renderer takes osmesa or egl, not '" + value + "'"});
       renderer_backend = value;
@@ -158,6 +183,12 @@ int main(int argc, char** argv) {
   }
 
   usv::server::HttpServer server(options);
+  const usv::server::Service& service = server.service();
+  if (!service.journal_error().empty()) {
+    std::cerr << "usv-server: not started: " << service.journal_error() << "\n";
+    return 1;
+  }
+  for (const std::string& note : service.restored().notes) std::cerr << "usv-server: journal: " << note << "\n";
   std::string error;
   const int port = server.bind(error);
   if (port < 0) {
@@ -167,6 +198,12 @@ int main(int argc, char** argv) {
   std::cout << "usv-server: serving http://" << options.host << ":" << port << "/ (dashboard from "
             << options.web_dir << "; frames: " << (options.frame ? renderer.backend() + ", " + renderer.gl_renderer() : "off")
             << ")" << std::endl;
+  if (options.state_dir.empty()) {
+    std::cout << "usv-server: no state directory: the sessions end with the server" << std::endl;
+  } else {
+    std::cout << "usv-server: journal in " << options.state_dir << ": restored " << service.restored().sessions
+              << " sessions in " << static_cast<long long>(service.restored().seconds * 1000 + 0.5) << " ms" << std::endl;
+  }
   std::thread waiter([&] {
     int sig = 0;
     sigwait(&signals, &sig);

@@ -158,6 +158,20 @@ std::string Routes::client_of(const Request& req) const {
   return last.empty() ? req.remote_addr : last;
 }
 
+namespace {
+
+// The journal's part of /api/health: where it is, how large (and its bound),
+// what it holds, its latest failure; null without a state directory.
+json journal_json(const Health& h) {
+  if (!h.journal) return nullptr;
+  const JournalStats& j = *h.journal;
+  return {{"dir", j.dir}, {"bytes", j.bytes}, {"max_bytes", j.max_bytes}, {"sessions", j.sessions},
+          {"changes", j.events}, {"restored", h.restored},
+          {"last_error", j.last_error.empty() ? json(nullptr) : json(j.last_error)}};
+}
+
+}  // namespace
+
 void Routes::sessions() {
   http_.route("GET", "/api/health", [this](const Request&, Response& res) {
     const Health h = service().health(Clock::now());
@@ -165,7 +179,8 @@ void Routes::sessions() {
     send_json(res, 200, {{"status", "ok"}, {"sessions", h.sessions}, {"streams", h.streams}, {"uptime_s", h.uptime_s},
                          {"server_id", h.server_id < 0 ? json(nullptr) : json(h.server_id)},
                          {"events", {{"sent", c.events_sent}, {"encoded", c.events_encoded},
-                                     {"skipped", c.events_skipped}, {"dropped_slow", c.dropped_slow}}}});
+                                     {"skipped", c.events_skipped}, {"dropped_slow", c.dropped_slow}}},
+                         {"journal", journal_json(h)}});
   });
   http_.route("GET", "/api/schema",
               [schema = schema_json(service().options().defaults, service().options().batch).dump()](

@@ -12,6 +12,12 @@
 namespace usv::server {
 namespace {
 
+// A change or a creation the journal could not keep (a full disk, say).
+Error not_kept(const std::string& what, const std::string& why) {
+  return Error::of(ErrorKind::kBusy, what + ": the server could not keep it in its journal (" + why +
+                                         "). Nothing changed; the live runs go on. Try again later.");
+}
+
 Error session_not_found(const std::string& id) { return Error::of(ErrorKind::kNotFound, "No session with id '" + id + "'."); }
 
 // A time scale of an experiment outside what a live session accepts.
@@ -37,10 +43,20 @@ Service::Service(ServiceOptions options)
         options.batch.id_prefix = server_id_prefix(options.server_id);
         return std::move(options);
       }()),
-      manager_(ManagerOptions{.max_sessions = options_.max_sessions,
-                              .idle_timeout = options_.idle_timeout,
-                              .id_prefix = options_.batch.id_prefix}),
+      manager_(ManagerOptions{
+          .max_sessions = options_.max_sessions,
+          .idle_timeout = options_.idle_timeout,
+          .id_prefix = options_.batch.id_prefix,
+          .sink = make_sink(),
+          .on_removed = options_.state_dir.empty() ? std::function<void(const std::string&)>{}
+                                                   : [this](const std::string& id) { journal_->remove_session(id); }}),
       batch_(options_.batch) {
+  if (!options_.state_dir.empty()) {
+    open_journal();
+    if (!journal_) return;  // journal_error() says why; the server does not start
+    restore_sessions(Clock::now());
+    if (options_.checkpoint_every.count() > 0) checkpointer_ = std::thread([this] { checkpoint_loop(); });
+  }
   if (options_.pace) pacer_.emplace(manager_);
 }
 
@@ -49,13 +65,112 @@ Service::~Service() { stop(); }
 void Service::stop() {
   if (pacer_) pacer_->stop();
   batch_.stop();
+  {
+    std::lock_guard lock(checkpoint_m_);
+    if (stopping_) return;
+    stopping_ = true;
+  }
+  checkpoint_cv_.notify_all();
+  if (checkpointer_.joinable()) checkpointer_.join();
+  // The sessions stand still now: keep each exactly where it is, so that a
+  // restart replays nothing.
+  if (journal_) checkpoint(true);
+}
+
+EventSink Service::make_sink() {
+  if (options_.state_dir.empty()) return nullptr;
+  return [this](const std::string& id, const ExperimentEvent& e, long long seq, long long script_next) {
+    return journal_->add_event(id, seq, script_next, io::event_to_json(e).dump());
+  };
+}
+
+void Service::open_journal() {
+  std::vector<std::string> notes;
+  journal_ = Journal::open({.dir = options_.state_dir, .max_bytes = options_.state_max_bytes}, journal_error_, notes);
+  restored_.notes = std::move(notes);
+}
+
+void Service::restore_sessions(Clock::time_point now) {
+  const auto t0 = std::chrono::steady_clock::now();
+  for (JournaledSession& j : journal_->load()) {
+    auto note = [&](const std::string& what) { restored_.notes.push_back("session " + j.id + ": " + what); };
+    SessionRecord r;
+    r.id = j.id;
+    r.token_hash = j.token_hash;
+    r.label = j.label;
+    r.created = std::chrono::system_clock::time_point(std::chrono::milliseconds(j.created_ms));
+    io::ParsedJson start = io::parse_json_object(j.start);
+    std::vector<ParamError> errors;
+    if (start.error.empty()) errors = io::experiment_from_json(start.value, r.start);
+    if (!start.error.empty() || !errors.empty()) {
+      note("its start is unreadable (" + (start.error.empty() ? errors.front().message : start.error) + "): not restored");
+      journal_->remove_session(j.id);
+      continue;
+    }
+    for (std::size_t i = 0; i < j.events.size(); ++i) {
+      io::ParsedJson e = io::parse_json_object(j.events[i]);
+      ExperimentEvent event;
+      std::optional<std::string> why = e.error.empty() ? io::event_from_json(e.value, event) : e.error;
+      if (why) {
+        j.problems.push_back("its change " + std::to_string(i) + " is unreadable (" + *why + "): it and the " +
+                             std::to_string(j.events.size() - i - 1) + " after it are dropped");
+        break;
+      }
+      r.events.push_back(std::move(event));
+    }
+    r.script_next = j.script_next;
+    r.snapshot = std::move(j.snapshot);
+    r.snapshot_events = j.snapshot_events;
+    r.position_events = j.position_events;
+    r.position_k = j.position_k;
+    std::vector<std::string> problems = std::move(j.problems);
+    std::shared_ptr<Session> s = Session::restore(r, now, problems);
+    for (const std::string& p : problems) note(p);
+    if (!problems.empty()) journal_->drop_events(j.id, s->changes_made());  // what it could not use goes
+    s->keep_changes(make_sink());
+    if (!manager_.adopt(s)) {
+      note("beyond --max-sessions (or its id taken): not restored");
+      continue;
+    }
+    ++restored_.sessions;
+  }
+  restored_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void Service::checkpoint(bool force) {
+  if (!journal_) return;
+  std::vector<Checkpoint> points;
+  std::vector<std::string> lost;
+  for (const auto& s : manager_.list()) {
+    std::optional<SessionCheckpoint> c = s->checkpoint(options_.snapshot_after, force);
+    if (!c) continue;
+    if (c->lost) {
+      lost.push_back(s->id());
+      continue;
+    }
+    points.push_back({.id = s->id(), .events = c->events, .k = c->k, .snapshot = std::move(c->snapshot),
+                      .snapshot_events = c->snapshot_events});
+  }
+  journal_->checkpoint(points);
+  for (const std::string& id : lost) journal_->remove_session(id);
+}
+
+void Service::checkpoint_loop() {
+  std::unique_lock lock(checkpoint_m_);
+  while (!checkpoint_cv_.wait_for(lock, options_.checkpoint_every, [this] { return stopping_; })) {
+    lock.unlock();
+    checkpoint(false);
+    lock.lock();
+  }
 }
 
 Health Service::health(Clock::time_point now) const {
   return {.sessions = manager_.size(),
           .streams = streams_.load(),
           .uptime_s = std::chrono::duration<double>(now - started_).count(),
-          .server_id = options_.server_id};
+          .server_id = options_.server_id,
+          .journal = journal_ ? std::optional<JournalStats>(journal_->stats()) : std::nullopt,
+          .restored = restored_.sessions};
 }
 
 Outcome<std::shared_ptr<Session>> Service::create_session(NewSession r, Clock::time_point now) {
@@ -69,6 +184,19 @@ Outcome<std::shared_ptr<Session>> Service::create_session(NewSession r, Clock::t
   if (!s) {
     return Error::of(ErrorKind::kBusy, "The server already runs its maximum of " + std::to_string(options_.max_sessions) +
                                            " sessions; delete one or try again later.");
+  }
+  if (journal_) {
+    SessionRecord r = s->record();
+    JournaledSession j;
+    j.id = r.id;
+    j.token_hash = r.token_hash;
+    j.label = r.label;
+    j.created_ms = std::chrono::duration_cast<std::chrono::milliseconds>(r.created.time_since_epoch()).count();
+    j.start = io::experiment_to_json(r.start).dump();
+    if (auto why = journal_->add_session(j)) {
+      manager_.remove(s->id());  // and the journal forgets what its script kept
+      return not_kept("The session was not started", *why);
+    }
   }
   return s;
 }
@@ -106,33 +234,47 @@ Outcome<SessionView> changed(Session& s, std::optional<Error> e) {
   return s.view();
 }
 
+// A change the journal could not keep (JournalRefusal): not made, and said so.
+template <class F>
+auto kept(F&& change) -> decltype(change()) {
+  try {
+    return change();
+  } catch (const JournalRefusal& r) {
+    return not_kept("The change was not made", r.reason);
+  }
+}
+
 }  // namespace
 
 Outcome<SessionView> Service::patch_params(const Authorized& a, const ParamsEdit& edit) {
-  return changed(a.session(), parameter_error(a.session().patch_params(edit)));
+  return kept([&]() -> Outcome<SessionView> { return changed(a.session(), parameter_error(a.session().patch_params(edit))); });
 }
 
 Outcome<SessionView> Service::control(const Authorized& a, const ControlRequest& r, Clock::time_point now) {
-  return changed(a.session(), a.session().control(r.action, r.time_scale, now));
+  return kept([&]() -> Outcome<SessionView> { return changed(a.session(), a.session().control(r.action, r.time_scale, now)); });
 }
 
 Outcome<SessionView> Service::set_comparison(const Authorized& a, const Overrides& o) {
-  return changed(a.session(), parameter_error(a.session().set_comparison(o)));
+  return kept([&]() -> Outcome<SessionView> { return changed(a.session(), parameter_error(a.session().set_comparison(o))); });
 }
 
 Outcome<SessionView> Service::edit_comparison(const Authorized& a, const OverridesEdit& edit) {
-  auto errors = a.session().edit_comparison(edit);
-  if (!errors) return Error::of(ErrorKind::kConflict, "This session has no comparison: set one first.");
-  return changed(a.session(), parameter_error(std::move(*errors)));
+  return kept([&]() -> Outcome<SessionView> {
+    auto errors = a.session().edit_comparison(edit);
+    if (!errors) return Error::of(ErrorKind::kConflict, "This session has no comparison: set one first.");
+    return changed(a.session(), parameter_error(std::move(*errors)));
+  });
 }
 
 Outcome<Done> Service::clear_comparison(const Authorized& a) {
-  if (!a.session().clear_comparison()) return Error::of(ErrorKind::kNotFound, "This session has no comparison.");
-  return Done{};
+  return kept([&]() -> Outcome<Done> {
+    if (!a.session().clear_comparison()) return Error::of(ErrorKind::kNotFound, "This session has no comparison.");
+    return Done{};
+  });
 }
 
 Outcome<SessionView> Service::swap_comparison(const Authorized& a) {
-  return changed(a.session(), a.session().swap_comparison());
+  return kept([&]() -> Outcome<SessionView> { return changed(a.session(), a.session().swap_comparison()); });
 }
 
 Outcome<Experiment> Service::experiment(const std::string& id) const {

@@ -8,17 +8,21 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "server/batch.hpp"
+#include "server/journal.hpp"
 #include "server/outcome.hpp"
 #include "server/pacer.hpp"
 #include "server/session_manager.hpp"
@@ -52,6 +56,21 @@ struct ServiceOptions {
   // false: no pacer thread; the caller advances the sessions with
   // manager().tick(now) on a clock of its own (the service's tests).
   bool pace = true;
+  // The journal (server/journal.hpp): the state directory (empty: none), its
+  // bound, and how often the sessions' positions are kept (0: only by
+  // checkpoint(), for tests) with a snapshot every `snapshot_after` samples
+  // stepped (or 32 changes made).
+  std::string state_dir;
+  std::int64_t state_max_bytes = 256ll << 20;
+  std::chrono::milliseconds checkpoint_every{1000};
+  long long snapshot_after = 5000;
+};
+
+// What a start on a state directory restored.
+struct RestoreReport {
+  std::size_t sessions = 0;
+  double seconds = 0;
+  std::vector<std::string> notes;  // what was skipped or dropped, and why
 };
 
 // A new session: from parameters (and a comparison), or replaying an experiment.
@@ -95,6 +114,8 @@ struct Health {
   std::size_t sessions = 0, streams = 0;
   double uptime_s = 0;
   int server_id = -1;
+  std::optional<JournalStats> journal;  // none without a state directory
+  std::size_t restored = 0;
 };
 
 // An edit of a copy of a session's requested parameters or a comparison's
@@ -127,6 +148,13 @@ class Service {
 
   const ServiceOptions& options() const { return options_; }
   Health health(Clock::time_point now) const;
+  // Why the state directory could not be used (the server should not
+  // start then); empty when it could, or there is none.
+  const std::string& journal_error() const { return journal_error_; }
+  const RestoreReport& restored() const { return restored_; }
+  // Keeps every session's position (and its snapshot when due; every changed
+  // session's with `force`) in the journal now.
+  void checkpoint(bool force);
 
   // Sessions. `token` is the one the creator got (empty: none was sent).
   Outcome<std::shared_ptr<Session>> create_session(NewSession request, Clock::time_point now);
@@ -169,14 +197,25 @@ class Service {
 
  private:
   std::optional<Error> take_stream_place(std::shared_ptr<void>& place, const char* advice);
+  EventSink make_sink();  // to the journal, or none without one
+  void open_journal();
+  void restore_sessions(Clock::time_point now);
+  void checkpoint_loop();
 
   const ServiceOptions options_;
+  std::unique_ptr<Journal> journal_;
+  std::string journal_error_;
+  RestoreReport restored_;
   SessionManager manager_;
   std::optional<Pacer> pacer_;
   BatchRunner batch_;
   std::atomic<std::size_t> batch_runs_{0};  // complete runs in progress
   std::atomic<std::size_t> streams_{0};
   const Clock::time_point started_ = Clock::now();
+  std::mutex checkpoint_m_;
+  std::condition_variable checkpoint_cv_;
+  bool stopping_ = false;
+  std::thread checkpointer_;
 };
 
 // The id prefix of a server's sessions and sweeps: its server id as two hex

@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <tuple>
 
 #include "scene/scene_builder.hpp"
 #include "server/ids.hpp"
+#include "sim/snapshot.hpp"
 
 namespace usv::server {
 const char* status_name(SessionStatus s) {
@@ -25,14 +28,16 @@ std::optional<Action> parse_action(const std::string& text) {
 }
 
 Session::Session(std::string id, std::string token, std::string label, const Params& params,
-                 Clock::time_point now, const std::optional<Overrides>& comparison)
+                 Clock::time_point now, const std::optional<Overrides>& comparison, EventSink sink)
     : id_(std::move(id)),
       token_(std::move(token)),
+      token_hash_(token_hash(token_)),
       label_(std::move(label)),
       created_(std::chrono::system_clock::now()),
       state_(params, comparison),
       ring_(kRingCapacity),
-      last_used_(now) {
+      last_used_(now),
+      sink_(std::move(sink)) {
   if (comparison) cmp_ring_ = SampleRing(kRingCapacity);
   start_.params = params;
   start_.compare = comparison;
@@ -40,8 +45,9 @@ Session::Session(std::string id, std::string token, std::string label, const Par
   reanchor(now);
 }
 
-Session::Session(std::string id, std::string token, std::string label, const Experiment& x, Clock::time_point now)
-    : Session(std::move(id), std::move(token), std::move(label), x.params, now, x.compare) {
+Session::Session(std::string id, std::string token, std::string label, const Experiment& x, Clock::time_point now,
+                 EventSink sink)
+    : Session(std::move(id), std::move(token), std::move(label), x.params, now, x.compare, std::move(sink)) {
   std::lock_guard lock(m_);
   start_.title = x.title;
   start_.description = x.description;
@@ -59,9 +65,154 @@ std::optional<Experiment> Session::experiment() const {
   return x;
 }
 
+void Session::keep_changes(EventSink sink) {
+  std::lock_guard lock(m_);
+  sink_ = std::move(sink);
+}
+
+SessionRecord Session::record() const {
+  std::lock_guard lock(m_);
+  SessionRecord r;
+  r.id = id_;
+  r.token_hash = token_hash_;
+  r.label = label_;
+  r.created = created_;
+  r.start = start_;
+  r.start.events = script_;
+  return r;
+}
+
+long long Session::changes_made() const {
+  std::lock_guard lock(m_);
+  return seq_;
+}
+
+namespace {
+// What a session's snapshot starts with (the loops' own have theirs).
+constexpr char kSessionSnapshotTag[8] = {'U', 'S', 'V', 'S', 'E', 'S', 'S', '1'};
+}  // namespace
+
+template <class Archive>
+void Session::fields_locked(Archive& ar) {
+  ar.raw(state_.requested), ar.raw(status_), ar.raw(time_scale_), ar.raw(params_version_);
+  ar.raw(note_.index), ar.raw(note_.k), ar.str(note_.title), ar.str(note_.text), ar.raw(note_.pause);
+  ar.raw(notes_seen_), ar.raw(seq_), ar.raw(stream_base_);
+}
+
+std::vector<std::uint8_t> Session::snapshot_locked() const {
+  SnapshotWriter w;
+  char tag[8];
+  std::memcpy(tag, kSessionSnapshotTag, sizeof tag);
+  w.raw(tag);
+  std::vector<std::uint8_t> loops = state_.run->snapshot();
+  w.vec(loops);
+  const_cast<Session*>(this)->fields_locked(w);  // fields_locked only reads in a writer
+  return w.take();
+}
+
+bool Session::restore_snapshot_locked(const std::vector<std::uint8_t>& bytes) {
+  SnapshotReader r(bytes);
+  char tag[8] = {};
+  r.raw(tag);
+  std::vector<std::uint8_t> loops;
+  r.vec(loops);
+  if (!r.ok() || std::memcmp(tag, kSessionSnapshotTag, sizeof tag) != 0) return false;
+  std::optional<Lockstep> run = Lockstep::restore(loops);
+  if (!run) return false;
+  // Read into a copy, so that a damaged tail leaves the session as it was.
+  const auto keep = std::make_tuple(state_.requested, status_, time_scale_, params_version_, note_, notes_seen_, seq_, stream_base_);
+  fields_locked(r);
+  if (!r.done() || static_cast<int>(status_) < 0 || static_cast<int>(status_) > static_cast<int>(SessionStatus::kDiverged)) {
+    std::tie(state_.requested, status_, time_scale_, params_version_, note_, notes_seen_, seq_, stream_base_) = keep;
+    return false;
+  }
+  state_.run = std::make_unique<Lockstep>(std::move(*run));
+  ring_.clear();
+  if (state_.run->has_comparison() && cmp_ring_.capacity() == 0) cmp_ring_ = SampleRing(kRingCapacity);
+  cmp_ring_.clear();
+  record_latest();
+  return true;
+}
+
+std::optional<SessionCheckpoint> Session::checkpoint(long long snapshot_after, bool force) {
+  std::lock_guard lock(m_);
+  SessionCheckpoint c;
+  if (lost_) {
+    c.lost = true;
+    return c;
+  }
+  const bool moved = seq_ != checkpoint_seq_ || steps_ != checkpoint_steps_;
+  const bool since_snapshot = seq_ != snapshot_seq_ || steps_ != snapshot_steps_;
+  if (!moved && !(force && since_snapshot)) return std::nullopt;
+  c.events = seq_;
+  c.k = state_.run->main().sample().k;
+  if (snapshot_seq_ < 0 || steps_ - snapshot_steps_ >= snapshot_after || seq_ - snapshot_seq_ >= 32 || (force && since_snapshot)) {
+    c.snapshot = snapshot_locked();
+    c.snapshot_events = seq_;
+    snapshot_seq_ = seq_;
+    snapshot_steps_ = steps_;
+  }
+  checkpoint_seq_ = seq_;
+  checkpoint_steps_ = steps_;
+  return c;
+}
+
+std::shared_ptr<Session> Session::restore(const SessionRecord& r, Clock::time_point now, std::vector<std::string>& problems) {
+  auto s = std::make_shared<Session>(r.id, "", r.label, r.start.params, now, r.start.compare);
+  std::lock_guard lock(s->m_);
+  s->token_hash_ = r.token_hash;
+  s->created_ = r.created;
+  s->start_ = r.start;
+  s->start_.events.clear();
+  s->time_scale_ = r.start.time_scale;
+  s->script_ = r.start.events;
+  s->restoring_ = true;
+  std::size_t i = 0, n = r.events.size();
+  if (!r.snapshot.empty()) {
+    if (r.snapshot_events >= 0 && static_cast<std::size_t>(r.snapshot_events) <= n && s->restore_snapshot_locked(r.snapshot) &&
+        s->seq_ == r.snapshot_events) {
+      i = static_cast<std::size_t>(r.snapshot_events);
+      s->timeline_.assign(r.events.begin(), r.events.begin() + static_cast<std::ptrdiff_t>(std::min(i, kMaxTimelineEvents)));
+      s->timeline_full_ = i > kMaxTimelineEvents;
+      s->snapshot_seq_ = s->seq_;
+    } else {
+      problems.push_back("its snapshot is damaged or of another build: replayed from its start");
+    }
+  }
+  // Its changes since, each at its sample, stepping between them; then on to
+  // the position of its last checkpoint if no change came after that.
+  const long long target_k = r.position_events == static_cast<long long>(n) ? r.position_k : -1;
+  constexpr long long kMaxReplaySteps = 100000000;
+  for (long long steps = 0;; ++steps) {
+    const long long k = s->state_.run->main().sample().k;
+    while (i < n && r.events[i].k == k) {
+      if (std::vector<ParamError> errors = check_event(s->state_, r.events[i]); !errors.empty()) {
+        problems.push_back("its change " + std::to_string(i) + " does not apply (" + errors.front().message +
+                           "): it and the " + std::to_string(n - i - 1) + " after it are dropped");
+        n = i;
+        break;
+      }
+      s->apply_event_locked(r.events[i++], now);
+    }
+    if (i >= n && (target_k < 0 || k >= target_k || i < r.events.size())) break;
+    if (i >= n && s->status_ == SessionStatus::kDiverged) break;  // it diverged there before, too
+    if ((i < n && r.events[i].k < k) || s->status_ == SessionStatus::kDiverged || steps >= kMaxReplaySteps) {
+      problems.push_back("its change " + std::to_string(i) + " was never reached (at sample " + std::to_string(k) +
+                         "): it and those after it are dropped");
+      n = i;
+      break;
+    }
+    s->step_locked();
+  }
+  s->restoring_ = false;
+  s->script_next_ = std::min<std::size_t>(static_cast<std::size_t>(std::max(0LL, r.script_next)), s->script_.size());
+  s->reanchor(now);
+  return s;
+}
+
 bool Session::play_script_locked(Clock::time_point now) {
   while (script_next_ < script_.size() && script_[script_next_].k == state_.run->main().sample().k) {
-    apply_event_locked(script_[script_next_++], now);
+    apply_event_locked(script_[script_next_++], now, /*from_script=*/true);
     if (status_ == SessionStatus::kPaused) return false;
   }
   return true;
@@ -75,8 +226,16 @@ void Session::set_paused_locked(bool paused, Clock::time_point now) {
   }
 }
 
-void Session::apply_event_locked(ExperimentEvent e, std::optional<Clock::time_point> now) {
+void Session::apply_event_locked(ExperimentEvent e, std::optional<Clock::time_point> now, bool from_script) {
   e.k = state_.run->main().sample().k;  // where it takes effect: between this sample and the next
+  if (sink_ && !restoring_) {
+    if (auto why = sink_(id_, e, seq_, static_cast<long long>(script_next_))) {
+      if (!from_script) throw JournalRefusal{std::move(*why)};
+      sink_ = nullptr;  // the lesson goes on; the journal will forget the session
+      lost_ = true;
+    }
+  }
+  ++seq_;
   switch (e.kind) {
     case EventKind::kParams:
       apply_sample_event(state_, e);
@@ -86,6 +245,7 @@ void Session::apply_event_locked(ExperimentEvent e, std::optional<Clock::time_po
       const Simulation* cmp = state_.run->comparison();
       const bool pending = state_.requested != state_.run->main().params() ||
                            (cmp != nullptr && state_.run->overrides()->apply(state_.requested) != cmp->params());
+      stream_base_ += e.k + 1;  // the new run's sample 0 comes after the old run's last one
       apply_sample_event(state_, e);
       if (pending) ++params_version_;
       ring_.clear();
@@ -142,7 +302,7 @@ void Session::apply_event_locked(ExperimentEvent e, std::optional<Clock::time_po
   changed();
 }
 
-bool Session::token_matches(const std::string& token) const { return same_token(token, token_); }
+bool Session::token_matches(const std::string& token) const { return same_token(token_hash(token), token_hash_); }
 
 void Session::reanchor(Clock::time_point now) {
   anchor_wall_ = now;
@@ -163,6 +323,7 @@ void Session::step_locked() {
   const Simulation* cmp = state_.run->comparison();
   const bool cmp_was_running = cmp != nullptr && cmp->status() == RunStatus::kRunning;
   state_.run->step();
+  ++steps_;
   if (state_.run->main().status() == RunStatus::kDiverged) {
     status_ = SessionStatus::kDiverged;
     return;
@@ -239,10 +400,19 @@ std::optional<Error> Session::control(Action action, std::optional<double> time_
     case Action::kResume:
       if (status_ == SessionStatus::kPaused) apply_event_locked(event(EventKind::kResume), now);
       break;
-    case Action::kReset:
-      script_next_ = script_.size();  // a reset by hand ends an experiment's replay: the session carries on
-      apply_event_locked(event(EventKind::kReset), now);
+    case Action::kReset: {
+      // A reset by hand ends an experiment's replay: the session carries on
+      // (and so does the journal's record of how far the script played).
+      const std::size_t before = script_next_;
+      script_next_ = script_.size();
+      try {
+        apply_event_locked(event(EventKind::kReset), now);
+      } catch (const JournalRefusal&) {
+        script_next_ = before;
+        throw;
+      }
       break;
+    }
     case Action::kStep:
       if (status_ == SessionStatus::kDiverged) break;
       if (status_ == SessionStatus::kRunning) apply_event_locked(event(EventKind::kPause), now);
@@ -338,12 +508,14 @@ SessionView Session::view() const {
   return v;
 }
 
-StreamBatch Session::stream_batch(long long after_k, std::size_t max_rows, long long up_to_k) const {
+StreamBatch Session::stream_batch(long long after, std::size_t max_rows, long long up_to) const {
   std::lock_guard lock(m_);
   StreamBatch b;
   copy_status_locked(b);
+  // In this run's samples: a position before it is its start (-1).
+  const long long after_k = after < 0 ? -1 : std::max(-1LL, after - stream_base_);
   const long long first = std::max(after_k + 1, ring_.first_k());
-  const long long last = up_to_k < 0 ? ring_.last_k() : std::min(up_to_k, ring_.last_k());
+  const long long last = up_to < 0 ? ring_.last_k() : std::min(up_to - stream_base_, ring_.last_k());
   b.skipped = ring_.first_k() > after_k + 1 && after_k >= 0 ? ring_.first_k() - after_k - 1 : 0;
   // Newest first, evenly spaced, then back to time order.
   if (last >= first && max_rows > 0) {
@@ -364,9 +536,9 @@ StreamBatch Session::stream_batch(long long after_k, std::size_t max_rows, long 
       }
     }
   }
-  // Nothing new means the client is at the newest sample, or ahead of it after
-  // a reset: either way its cursor becomes the newest sample.
-  b.last_k = b.ks.empty() ? last : b.ks.back();
+  // Nothing new: the client is at the newest sample, or ahead of it (it saw
+  // further before a restart, and the run will get there again).
+  b.last_k = stream_base_ + (b.ks.empty() ? std::max(last, after_k) : b.ks.back());
   b.changed = !b.ks.empty();
   return b;
 }

@@ -94,22 +94,73 @@ struct StreamBatch : SessionStatusView {
   std::vector<StreamRow> cmp_rows;
   std::vector<char> cmp_has;
   long long skipped = 0;         // samples after the cursor the ring no longer held
-  long long last_k = -1;         // the client's new cursor
+  long long last_k = -1;         // the client's new cursor (a stream position: stream_batch)
   bool changed = false;          // false: nothing new since the cursor (heartbeat)
 };
 
 enum class Action { kNone, kPause, kResume, kReset, kStep };
+
+// Where a session keeps its changes (the service's journal): called with
+// every change before it takes effect, with the session's id, the change's
+// sequence number and how far the session's script will have played; an
+// answer is the reason it could not be kept, and the change is then not
+// made (a client's is refused with JournalRefusal; a script's goes on
+// unkept, and the session is lost to the journal).
+using EventSink = std::function<std::optional<std::string>(const std::string& id, const ExperimentEvent& e, long long seq,
+                                                           long long script_next)>;
+// Thrown out of a change a session could not keep; nothing of it was made.
+struct JournalRefusal {
+  std::string reason;
+};
+
+// What a session is made again from after a restart (the journal's record
+// of it, read back): where it started, every change it accepted, its last
+// snapshot and the position it had reached at its last checkpoint.
+struct SessionRecord {
+  std::string id, token_hash, label;
+  std::chrono::system_clock::time_point created;
+  Experiment start;  // its events: the script it replays
+  std::vector<ExperimentEvent> events;
+  long long script_next = 0;
+  std::vector<std::uint8_t> snapshot;  // Session::checkpoint()'s bytes, or empty
+  long long snapshot_events = 0;
+  long long position_events = 0, position_k = 0;
+};
+
+// A session's position (and perhaps its snapshot) for the journal.
+struct SessionCheckpoint {
+  long long events = 0, k = 0;
+  std::vector<std::uint8_t> snapshot;  // empty: none this time
+  long long snapshot_events = 0;
+  bool lost = false;  // a script's change could not be kept: the journal should forget it
+};
 // The action named `text` ("pause", "resume", "reset", "step"), if it is one.
 std::optional<Action> parse_action(const std::string& text);
 
 class Session {
  public:
   Session(std::string id, std::string token, std::string label, const Params& params, Clock::time_point now,
-          const std::optional<Overrides>& comparison = std::nullopt);
+          const std::optional<Overrides>& comparison = std::nullopt, EventSink sink = nullptr);
   // A session that replays `x` live (at its time scale, pausing where it
   // says), then carries on as any other. Precondition: validated, every
   // time scale time_scale_ok().
-  Session(std::string id, std::string token, std::string label, const Experiment& x, Clock::time_point now);
+  Session(std::string id, std::string token, std::string label, const Experiment& x, Clock::time_point now,
+          EventSink sink = nullptr);
+  // A session made again from its record, at the position it had reached
+  // (its snapshot, then its changes since replayed at once); then paced from
+  // `now` on, as the outage were a pause. `problems` says what of the record
+  // could not be used: a change that does not apply ends the replay there.
+  static std::shared_ptr<Session> restore(const SessionRecord& r, Clock::time_point now, std::vector<std::string>& problems);
+  // Every later change goes to `sink` first (the journal).
+  void keep_changes(EventSink sink);
+
+  // The position, and a snapshot when `snapshot_after` samples were stepped
+  // or changes made since the last one (any change at all when `force`):
+  // nullopt when nothing moved since the last checkpoint.
+  std::optional<SessionCheckpoint> checkpoint(long long snapshot_after, bool force);
+  // The session as the journal first keeps it (creation).
+  SessionRecord record() const;
+  long long changes_made() const;  // the next change's sequence number
 
   // The session as an experiment file's content: where it started, every
   // accepted change with the sample it took effect at, and the sample it has
@@ -120,7 +171,7 @@ class Session {
   const std::string& id() const { return id_; }
   const std::string& label() const { return label_; }
   bool token_matches(const std::string& token) const;
-  const std::string& token() const { return token_; }  // for the creator's answer only
+  const std::string& token() const { return token_; }  // for the creator's answer only (empty once restored)
 
   // Advances to where the clock says the run should be, at most `max_steps`
   // steps; resyncs instead of bursting when it falls more than kResyncLag_s behind.
@@ -148,9 +199,15 @@ class Session {
   std::optional<Error> swap_comparison();
 
   SessionView view() const;
-  // The rows after `after_k` up to `up_to_k` (the newest when negative), at
-  // most `max_rows` (decimated evenly, always ending with the last of them).
-  StreamBatch stream_batch(long long after_k, std::size_t max_rows, long long up_to_k = -1) const;
+  // The rows after the stream position `after` up to `up_to` (the newest
+  // when negative), at most `max_rows` (decimated evenly, always ending with
+  // the last of them). A stream position counts samples across resets (the
+  // sample index until the first reset, then on from the run before's last
+  // one), so that an event's id names one sample of the session's whole
+  // history: a position before the current run means its start, one ahead
+  // of the newest sample (a client that saw further before a restart) waits
+  // there.
+  StreamBatch stream_batch(long long after, std::size_t max_rows, long long up_to = -1) const;
 
   // What its streams share apart from the run: the change version and the
   // hub's waiters, the shared events, the streams open.
@@ -182,13 +239,21 @@ class Session {
   // status and pacing, then recorded on the timeline at the current sample.
   // `now`: the time of a pacing event (pause, resume, time scale, reset, a
   // pausing note); none for the others, which leave the pacing alone.
-  void apply_event_locked(ExperimentEvent e, std::optional<Clock::time_point> now);
+  // A change the sink cannot keep throws JournalRefusal before anything of
+  // it is made, unless it comes from the script (`from_script`).
+  void apply_event_locked(ExperimentEvent e, std::optional<Clock::time_point> now, bool from_script = false);
+  template <class Archive>
+  void fields_locked(Archive& ar);  // the session's own state beyond the loops, for a snapshot
+  std::vector<std::uint8_t> snapshot_locked() const;
+  bool restore_snapshot_locked(const std::vector<std::uint8_t>& bytes);
   // Applies the script's events due at the current sample; false if one paused the run.
   bool play_script_locked(Clock::time_point now);
   void set_paused_locked(bool paused, Clock::time_point now);
 
-  const std::string id_, token_, label_;
-  const std::chrono::system_clock::time_point created_;
+  const std::string id_, token_;
+  std::string token_hash_;
+  const std::string label_;
+  std::chrono::system_clock::time_point created_;
   mutable StreamChannel channel_;
 
   // The one lock of the live run: everything below.
@@ -212,6 +277,16 @@ class Session {
   long long resyncs_ = 0;
   double lag_s_ = 0;
   Clock::time_point last_used_;
+  // The journal's view: where changes go, how many were made, where the
+  // session stood at its last checkpoint and snapshot.
+  EventSink sink_;
+  bool restoring_ = false;  // replaying its own record: nothing to keep again
+  bool lost_ = false;
+  long long seq_ = 0;          // changes made (the next one's sequence number)
+  long long stream_base_ = 0;  // stream position of this run's sample 0
+  long long steps_ = 0;        // samples stepped, ever
+  long long checkpoint_seq_ = -1, checkpoint_steps_ = -1;
+  long long snapshot_seq_ = -1, snapshot_steps_ = 0;
 };
 
 }  // namespace usv::server

@@ -20,14 +20,21 @@ std::shared_ptr<Session> SessionManager::add(
 std::shared_ptr<Session> SessionManager::create(const Params& params, const std::string& label,
                                                 Clock::time_point now, const std::optional<Overrides>& comparison) {
   return add([&](std::string id, std::string token) {
-    return std::make_shared<Session>(std::move(id), std::move(token), label, params, now, comparison);
+    return std::make_shared<Session>(std::move(id), std::move(token), label, params, now, comparison, options_.sink);
   });
 }
 
 std::shared_ptr<Session> SessionManager::create(const Experiment& x, const std::string& label, Clock::time_point now) {
   return add([&](std::string id, std::string token) {
-    return std::make_shared<Session>(std::move(id), std::move(token), label, x, now);
+    return std::make_shared<Session>(std::move(id), std::move(token), label, x, now, options_.sink);
   });
+}
+
+bool SessionManager::adopt(std::shared_ptr<Session> s) {
+  std::lock_guard lock(m_);
+  if (sessions_.size() >= options_.max_sessions || sessions_.count(s->id()) != 0) return false;
+  sessions_[s->id()] = std::move(s);
+  return true;
 }
 
 std::shared_ptr<Session> SessionManager::find(const std::string& id) const {
@@ -46,6 +53,7 @@ bool SessionManager::remove(const std::string& id) {
     sessions_.erase(it);
   }
   s->close();
+  if (options_.on_removed) options_.on_removed(id);
   return true;
 }
 
@@ -97,7 +105,10 @@ void SessionManager::reclaim_idle(Clock::time_point now) {
       }
     }
   }
-  for (auto& s : gone) s->close();
+  for (auto& s : gone) {
+    s->close();
+    if (options_.on_removed) options_.on_removed(s->id());
+  }
 }
 
 }  // namespace usv::server

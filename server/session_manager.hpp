@@ -21,6 +21,8 @@ struct ManagerOptions {
   std::chrono::seconds idle_timeout{300};
   long long max_steps_per_tick = 200000;
   std::string id_prefix;  // of every session id: the server's id (random_id)
+  EventSink sink;         // every new session's changes go there first (the journal); none: not kept
+  std::function<void(const std::string& id)> on_removed;  // a session deleted or reclaimed (the journal forgets it)
 };
 
 class SessionManager {
@@ -34,6 +36,9 @@ class SessionManager {
                                   const std::optional<Overrides>& comparison = std::nullopt);
   // A session that replays the experiment `x` (validated), then carries on.
   std::shared_ptr<Session> create(const Experiment& x, const std::string& label, Clock::time_point now);
+  // A session made again after a restart (Session::restore); false when
+  // max_sessions are open or its id is taken.
+  bool adopt(std::shared_ptr<Session> s);
   std::shared_ptr<Session> find(const std::string& id) const;
   bool remove(const std::string& id);
   std::vector<std::shared_ptr<Session>> list() const;

@@ -197,7 +197,8 @@ std::shared_ptr<const StreamChannel::SharedEvent> StreamHub::Thread::make_event(
   // if there is one, so that this stream joins the others from the next
   // tick), and share it with the streams at the same cursor.
   const long long up_to = shared && shared->last_k >= s.cursor ? shared->last_k : -1;
-  const StreamBatch b = session.stream_batch(s.cursor, s.max_rows, up_to);
+  const StreamBatch b = session.stream_batch(s.cursor, std::max(s.max_rows, s.catch_up_rows), s.catch_up_rows > 0 ? -1 : up_to);
+  s.catch_up_rows = 0;
   auto made = encode(b);
   if (b.changed) session.channel().store_shared_event(made);  // rows to share; a bare change is this stream's
   return made;
@@ -248,6 +249,10 @@ void StreamHub::add(int fd, std::shared_ptr<Session> session, std::chrono::nanos
   auto s = std::make_shared<HubStream>();
   s->fd = fd;
   s->cursor = after_k;
+  if (after_k >= 0) {
+    const auto events_per_s = std::chrono::seconds(1) / std::max(period, std::chrono::nanoseconds(1));
+    s->catch_up_rows = std::min<std::size_t>(kRingCapacity, max_rows * static_cast<std::size_t>(std::max<long long>(1, 2 * events_per_s)));
+  }
   s->on_end = std::move(on_end);
   s->period = period;
   const std::size_t h = std::hash<std::string>{}(session->id());

@@ -56,7 +56,10 @@ class HubStream {
   PollFunction poll;                 // a polled stream's events
   std::chrono::nanoseconds period{}, phase{};
   std::size_t max_rows = 1;
-  long long cursor = -1;  // newest sample sent
+  long long cursor = -1;  // newest sample sent (a stream position)
+  // A stream that resumes (Last-Event-ID): its first event's rows, so that
+  // the backlog since the cursor keeps the stream's density (2 s of it).
+  std::size_t catch_up_rows = 0;
   std::uint64_t seen_change = ~0ull;
   Clock::time_point next_event{}, last_write{}, last_progress{};
   bool first = true;

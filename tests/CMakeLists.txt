@@ -27,8 +27,8 @@ add_test(NAME cli.paper_outputs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/paper_o
 set_tests_properties(cli.usv_sim cli.usv_server_flags cli.paper_outputs PROPERTIES LABELS unit)
 
 add_executable(server_tests server/http_server_test.cpp server/http_message_test.cpp server/static_files_test.cpp server/session_manager_test.cpp server/comparison_test.cpp server/stream_writer_test.cpp server/stream_hub_test.cpp
-                            server/experiment_test.cpp server/service_test.cpp server/units_test.cpp)
-target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB GTest::gtest_main usv_options)
+                            server/experiment_test.cpp server/service_test.cpp server/units_test.cpp server/journal_test.cpp)
+target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB PkgConfig::SQLITE3 GTest::gtest_main usv_options)
 # The experiment test replays what a session recorded with usv-sim itself.
 target_compile_definitions(server_tests PRIVATE USV_SIM_BIN="$<TARGET_FILE:usv-sim>")
 add_dependencies(server_tests usv-sim)
@@ -45,6 +45,15 @@ set_tests_properties(load.short PROPERTIES LABELS load TIMEOUT 120)
 add_test(NAME load.followers_short COMMAND usv-load --server $<TARGET_FILE:usv-server>
          --clients 50 --followers --seconds 4 --churn 200 --probes 10 --slow-readers 2 --frame-clients 0 --check)
 set_tests_properties(load.followers_short PROPERTIES LABELS load TIMEOUT 120)
+# kill -9 under load: 200 streams and changes running, the server killed at
+# 5 s and started again on its journal. It checks that every stream resumes
+# within 2 s with the next sample (none missing, none twice), that every
+# change answered 200 is in the restored timelines and no refused one, and
+# that five sessions' streamed rows equal a headless replay of their
+# experiments bit for bit.
+add_test(NAME load.restart COMMAND usv-load --server $<TARGET_FILE:usv-server>
+         --clients 200 --seconds 12 --restart-at 5 --churn 0 --probes 20 --frame-clients 0 --check)
+set_tests_properties(load.restart PROPERTIES LABELS load TIMEOUT 120)
 
 # deploy/nginx.conf with two servers behind Debian's nginx, on loopback.
 add_test(NAME deploy.nginx COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/nginx_test.sh $<TARGET_FILE:usv-server>

@@ -23,7 +23,7 @@ trap cleanup EXIT
 # Two servers on free ports; each prints its port. Started here, not in a
 # command substitution's subshell, so that their pids are ours to stop.
 for n in 1 2; do
-  "$server" --host 127.0.0.1 --port 0 --server-id "$n" --proxy 127.0.0.1 >"$tmp/s$n.log" 2>&1 &
+  "$server" --host 127.0.0.1 --port 0 --server-id "$n" --proxy 127.0.0.1 --state-dir "$tmp/state$n" >"$tmp/s$n.log" 2>&1 &
   pids+=($!)
 done
 for _ in $(seq 100); do grep -q serving "$tmp/s1.log" && grep -q serving "$tmp/s2.log" && break; sleep 0.05; done

@@ -12,10 +12,11 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// The event as SSE: its id (the sample index of its last row, or where the
-// cursor stands when it has none), then its JSON.
+// The event as SSE: its id (the stream position of its last row, or where
+// the cursor stands when it has none: Session::stream_batch, whose positions
+// across resets JournalTest checks), then its JSON.
 std::string fresh(const Session& s, const StreamBatch& b) {
-  const long long id = b.ks.empty() ? b.last_k : b.ks.back();
+  const long long id = b.last_k;
   return "id: " + std::to_string(id) + "\ndata: " +
          stream_event_json(s.id(), s.label(), b).dump(-1, ' ', false, json::error_handler_t::replace) + "\n\n";
 }
