@@ -36,16 +36,24 @@
 #include <condition_variable>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include <curl/curl.h>
 #include <nlohmann/json.hpp>
+
+#include "io/experiment.hpp"
+#include "io/io.hpp"
+#include "sim/experiment.hpp"
+
 #include <httplib.h>
 
 extern char** environ;
@@ -54,6 +62,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
+using namespace usv;  // the replay check: experiments, samples
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -131,6 +140,11 @@ struct Options {
   int client_threads = 2;  // threads the streaming clients share
   bool followers = false;  // every client streams one session
   int slow_readers = 0;    // streams opened and never read
+  std::string state_dir = "none";  // the server's journal (--state-dir)
+  // > 0: at this many seconds into the load window, the server is killed
+  // (SIGKILL) and started again on the same port and state directory; the
+  // streams reconnect with Last-Event-ID, and --check checks the restore.
+  double restart_at = 0;
 };
 
 struct Server {
@@ -138,7 +152,7 @@ struct Server {
   int port = -1;
 };
 
-Server start_server(const Options& o) {
+Server start_server(const Options& o, int port = 0) {
   int out[2];
   if (pipe(out) != 0) return {};
   posix_spawn_file_actions_t fa;
@@ -149,8 +163,8 @@ Server start_server(const Options& o) {
   // holds its slot until the server notices (within ~50 ms).
   const std::string streams = std::to_string(o.clients + o.slow_readers + 100),
                     sessions = std::to_string(o.clients + o.slow_readers + 50);
-  std::vector<std::string> args = {o.server, "--host", "127.0.0.1", "--port", "0",
-                                   "--max-streams", streams, "--max-sessions", sessions};
+  std::vector<std::string> args = {o.server, "--host", "127.0.0.1", "--port", std::to_string(port),
+                                   "--max-streams", streams, "--max-sessions", sessions, "--state-dir", o.state_dir};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -173,8 +187,15 @@ struct Session {
   std::string id, token;
 };
 
-Session create(httplib::Client& c, bool compare = false) {
-  auto r = c.Post("/api/sessions", compare ? R"({"compare": {"chi": 0}})" : "{}", "application/json");
+Session create(httplib::Client& c, bool compare = false, bool coarse = false) {
+  json body = json::object();
+  if (compare) body["compare"] = {{"chi", 0}};
+  if (coarse) {  // 100 samples a second, so that the stream carries every one (and filters that suit that step)
+    body["dt"] = 0.01;
+    body["varsigma"] = 0.05;
+    body["epsilon"] = 0.05;
+  }
+  auto r = c.Post("/api/sessions", body.dump(), "application/json");
   if (!r || r->status != 201) return {};
   const json j = json::parse(r->body);
   return {j["id"], j["token"]};
@@ -196,6 +217,17 @@ struct Client {
   std::atomic<bool> saw_comparison{false};  // an event carried the comparison's columns
   std::string buffer;  // bytes not yet split into events
   std::mutex* probe_mutex = nullptr;
+  // With --restart-at: every row's stream position is checked to follow the
+  // one before (nothing missing, nothing twice, across the restart too), and
+  // `keep_rows` clients keep their rows' psi and tau for the replay check.
+  bool track = false, keep_rows = false;
+  std::string last_id;  // the newest event's id, for Last-Event-ID
+  long long last_k = -1, holes = 0, repeats = 0;
+  bool first_event = true;  // a stream's first event brings the history before it, thinned
+  std::vector<std::tuple<long long, double, double>> rows;
+  std::atomic<long long> restart_ns{0};  // when the server came back
+  double resume_ms = -1;                 // the first new row after that
+  std::atomic<int> reconnects{0};
 
   // The stream's bytes as they arrive: one "data:" frame per event.
   void on_bytes(const char* data, std::size_t len) {
@@ -209,9 +241,33 @@ struct Client {
     buffer.erase(0, begin);
   }
 
+  void track_event(std::string_view frame, Clock::time_point now) {
+    const auto id_at = frame.find("id: ");
+    if (id_at != std::string_view::npos) last_id = std::string(frame.substr(id_at + 4, frame.find('\n', id_at) - id_at - 4));
+    const auto data = frame.find("data: ");
+    const json ev = json::parse(frame.substr(data + 6), nullptr, false);
+    if (ev.is_discarded() || !ev.contains("samples") || !ev["samples"].contains("k")) return;
+    const json& s = ev["samples"];
+    for (std::size_t i = 0; i < s["k"].size(); ++i) {
+      const long long k = s["k"][i].get<long long>();
+      if (last_k >= 0 && k <= last_k) ++repeats;
+      if (last_k >= 0 && k > last_k + 1 && !first_event) {
+        holes += k - last_k - 1;
+      }
+      last_k = std::max(last_k, k);
+      if (keep_rows) rows.emplace_back(k, s["psi"][i].get<double>(), s["tau"][i].get<double>());
+    }
+    first_event = false;
+    const long long back = restart_ns.load();
+    if (back > 0 && resume_ms < 0 && !s["k"].empty()) {
+      resume_ms = (std::chrono::duration<double, std::nano>(now.time_since_epoch()).count() - static_cast<double>(back)) / 1e6;
+    }
+  }
+
   void on_event(std::string_view frame) {
     const auto now = Clock::now();
     connected = true;
+    if (track) track_event(frame, now);
     if (events < 3 && !saw_comparison && frame.find("\"cmp_psi\":[") != std::string_view::npos) saw_comparison = true;
     double t = 0, version = 0;
     find_number(frame, "t", t, true);
@@ -248,7 +304,9 @@ std::size_t on_curl_bytes(char* data, std::size_t size, std::size_t n, void* use
 // client, as a blocking client needs, spent as much CPU as the server did.
 class StreamClients {
  public:
-  StreamClients(int port, const std::vector<Client*>& clients, int threads) {
+  // reconnect: a stream that ends is opened again (every 200 ms until the
+  // server answers) with the Last-Event-ID of its newest event.
+  StreamClients(int port, const std::vector<Client*>& clients, int threads, bool reconnect = false) : reconnect_(reconnect) {
     for (int t = 0; t < threads; ++t) {
       std::vector<Client*> mine;
       for (std::size_t i = static_cast<std::size_t>(t); i < clients.size(); i += static_cast<std::size_t>(threads)) {
@@ -313,7 +371,31 @@ class StreamClients {
     int running = 0;
     curl_multi_socket_action(loop.multi, CURL_SOCKET_TIMEOUT, 0, &running);
     epoll_event events[256];
+    std::vector<std::pair<CURL*, Clock::time_point>> again;  // ended streams, and when to open them again
+    std::vector<curl_slist*> headers(easies.size(), nullptr);
     while (!stop_.load()) {
+      if (reconnect_) {
+        int left = 0;
+        while (CURLMsg* m = curl_multi_info_read(loop.multi, &left)) {
+          if (m->msg == CURLMSG_DONE) again.emplace_back(m->easy_handle, Clock::now() + std::chrono::milliseconds(200));
+        }
+        for (auto it = again.begin(); it != again.end();) {
+          if (Clock::now() < it->second) {
+            ++it;
+            continue;
+          }
+          const std::size_t i = static_cast<std::size_t>(std::find(easies.begin(), easies.end(), it->first) - easies.begin());
+          Client* c = clients[i];
+          curl_multi_remove_handle(loop.multi, it->first);
+          curl_slist_free_all(headers[i]);
+          headers[i] = c->last_id.empty() ? nullptr : curl_slist_append(nullptr, ("Last-Event-ID: " + c->last_id).c_str());
+          curl_easy_setopt(it->first, CURLOPT_HTTPHEADER, headers[i]);
+          c->buffer.clear();
+          ++c->reconnects;
+          curl_multi_add_handle(loop.multi, it->first);
+          it = again.erase(it);
+        }
+      }
       const int wait = loop.timeout_ms < 0 || loop.timeout_ms > 50 ? 50 : static_cast<int>(loop.timeout_ms);
       const int n = epoll_wait(loop.epoll_fd, events, 256, wait);
       if (n <= 0) {
@@ -335,18 +417,121 @@ class StreamClients {
       curl_multi_remove_handle(loop.multi, e);
       curl_easy_cleanup(e);
     }
+    for (curl_slist* h : headers) curl_slist_free_all(h);
     curl_multi_cleanup(loop.multi);
     close(loop.epoll_fd);
   }
 
   static constexpr std::size_t kBatchFrom = 100;  // clients a thread
   static constexpr auto kBatch = std::chrono::milliseconds(2);
+  const bool reconnect_ = false;
   std::atomic<bool> stop_{false};
   std::vector<std::thread> threads_;
 };
 
+// --restart-at: the clients whose rows are replayed and compared.
+constexpr std::size_t kReplayChecked = 5;
+
+// A change sent during the window, and what it was answered (0: nothing, the
+// server was down).
+struct Change {
+  std::size_t client;
+  double chi;
+  bool own_token;
+  int status;
+};
+
+// Every 20 ms, a chi of its own to the next session, one in four with a
+// token that is not the session's; until the window ends.
+std::vector<Change> make_changes(int port, const std::vector<std::unique_ptr<Client>>& clients, Clock::time_point start,
+                                 double seconds) {
+  std::vector<Change> out;
+  httplib::Client c("127.0.0.1", port);
+  c.set_connection_timeout(0, 300000);
+  c.set_read_timeout(2, 0);
+  for (std::size_t n = 0; ms_since(start) < seconds * 1000 - 500; ++n) {
+    Change ch{n % clients.size(), 0.001 + 1e-6 * static_cast<double>(n), n % 4 != 3, 0};
+    const Session& s = clients[ch.client]->session;
+    const std::string token = ch.own_token ? s.token : std::string(s.token.size(), '0');
+    auto r = c.Patch("/api/sessions/" + s.id + "/params", {{"Authorization", "Bearer " + token}}, json{{"chi", ch.chi}}.dump(),
+                     "application/json");
+    ch.status = r ? r->status : 0;
+    out.push_back(ch);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return out;
+}
+
+// After a restart: every stream resumed within 2 s with the next sample,
+// nothing missing or twice; every change answered 200 is in its session's
+// timeline and none refused; and the first clients' rows are, bit for bit,
+// a headless replay of their session's experiment.
+bool check_restore(int port, const std::vector<std::unique_ptr<Client>>& clients, const std::vector<Change>& changes) {
+  bool ok = true;
+  std::vector<double> resume;
+  long long holes = 0, repeats = 0, never = 0;
+  for (const auto& cl : clients) {
+    if (cl->resume_ms < 0) ++never;
+    else resume.push_back(cl->resume_ms);
+    holes += cl->holes;
+    repeats += cl->repeats;
+  }
+  std::printf("  resumed after the restart: %zu of %zu streams; first new row p50 %.0f  p99 %.0f  max %.0f ms after it (target < 2000); "
+              "%lld samples missing, %lld twice\n",
+              resume.size(), clients.size(), percentile(resume, 50), percentile(resume, 99), percentile(resume, 100), holes, repeats);
+  if (never > 0 || percentile(resume, 100) > 2000 || holes > 0 || repeats > 0) ok = false;
+  httplib::Client c("127.0.0.1", port);
+  c.set_read_timeout(5, 0);
+  std::vector<std::vector<double>> timeline(clients.size());
+  std::vector<char> fetched(clients.size(), 0);
+  std::vector<Experiment> experiments(clients.size());
+  for (std::size_t i = 0; i < clients.size(); ++i) {
+    auto r = c.Get("/api/sessions/" + clients[i]->session.id + "/experiment");
+    io::ParsedJson j = r && r->status == 200 ? io::parse_json_object(r->body) : io::ParsedJson{};
+    if (!r || r->status != 200 || !j.error.empty() || !io::experiment_from_json(j.value, experiments[i]).empty()) continue;
+    fetched[i] = 1;
+    for (const ExperimentEvent& e : experiments[i].events) {
+      for (const ParamValue& v : e.params) {
+        if (v.spec->key == "chi") timeline[i].push_back(v.value);
+      }
+    }
+  }
+  long long answered = 0, kept = 0, refused = 0, refused_kept = 0, unanswered = 0;
+  for (const Change& ch : changes) {
+    if (!fetched[ch.client]) continue;
+    const auto& t = timeline[ch.client];
+    const bool in = std::find(t.begin(), t.end(), ch.chi) != t.end();
+    if (ch.status == 200) ++answered, kept += in ? 1 : 0;
+    else if (ch.status == 0) ++unanswered;
+    else ++refused, refused_kept += in ? 1 : 0;
+  }
+  const long long missing_sessions = static_cast<long long>(std::count(fetched.begin(), fetched.end(), 0));
+  std::printf("  changes: %lld answered 200, %lld of them in the restored timelines; %lld refused, %lld of them there; "
+              "%lld unanswered (the server was down); %lld sessions missing after the restart\n",
+              answered, kept, refused, refused_kept, unanswered, missing_sessions);
+  if (kept != answered || refused_kept > 0 || missing_sessions > 0 || answered == 0 || refused == 0) ok = false;
+  long long compared = 0, differ = 0;
+  for (std::size_t i = 0; i < clients.size() && i < kReplayChecked; ++i) {
+    if (!fetched[i]) continue;
+    std::map<long long, std::pair<double, double>> replayed;
+    replay(experiments[i], [&](const Sample& s, const Sample*, int, const Params&, const Params*) {
+      replayed[s.k] = {s.psi, s.tau};
+    });
+    for (const auto& [k, psi, tau] : clients[i]->rows) {
+      auto it = replayed.find(k);
+      if (it == replayed.end()) continue;
+      ++compared;
+      if (std::memcmp(&it->second.first, &psi, sizeof psi) != 0 || std::memcmp(&it->second.second, &tau, sizeof tau) != 0) ++differ;
+    }
+  }
+  std::printf("  replay: %lld streamed rows of %zu sessions against a headless replay of their experiments: %lld differ\n",
+              compared, std::min(clients.size(), kReplayChecked), differ);
+  if (compared == 0 || differ > 0) ok = false;
+  return ok;
+}
+
 int run(const Options& o) {
-  const Server srv = start_server(o);
+  Server srv = start_server(o);
   if (srv.pid <= 0 || srv.port <= 0) {
     std::cerr << "usv-load: could not start " << o.server << "\n";
     return 2;
@@ -463,7 +648,8 @@ int run(const Options& o) {
   std::vector<std::unique_ptr<Client>> clients;
   const Session teacher = o.followers ? create(control, o.compare) : Session{};
   // The session a new stream watches: the teacher's, or a new one of its own.
-  auto session_to_watch = [&] { return o.followers ? teacher : create(control, o.compare); };
+  const bool restarting = o.restart_at > 0;
+  auto session_to_watch = [&] { return o.followers ? teacher : create(control, o.compare, restarting); };
   for (int i = 0; i < o.clients; ++i) {
     auto cl = std::make_unique<Client>();
     cl->session = session_to_watch();
@@ -481,9 +667,11 @@ int run(const Options& o) {
   std::vector<Client*> streaming;
   for (auto& cl : clients) {
     cl->probe_mutex = &probe_mutex;
+    cl->track = restarting;
+    cl->keep_rows = restarting && streaming.size() < kReplayChecked;
     streaming.push_back(cl.get());
   }
-  StreamClients stream_clients(srv.port, streaming, o.client_threads);
+  StreamClients stream_clients(srv.port, streaming, o.client_threads, restarting);
   const auto connect_deadline = Clock::now() + std::chrono::seconds(20);
   while (Clock::now() < connect_deadline &&
          !std::all_of(clients.begin(), clients.end(), [](const auto& c) { return c->connected.load(); })) {
@@ -538,6 +726,24 @@ int run(const Options& o) {
   const ProcStats start = proc_stats(srv.pid);
   const double self_start = self_cpu_s();
   const auto window_start = Clock::now();
+  // With --restart-at: changes all through the window (one in four with a
+  // wrong token: refused), and the kill and restart.
+  std::vector<Change> changes;
+  std::thread changer, restarter;
+  if (restarting) {
+    changer = std::thread([&] { changes = make_changes(srv.port, clients, window_start, o.seconds); });
+    restarter = std::thread([&] {
+      while (ms_since(window_start) < o.restart_at * 1000) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      kill(srv.pid, SIGKILL);  // our own child, by pid
+      waitpid(srv.pid, nullptr, 0);
+      const Server back = start_server(o, srv.port);
+      const long long ns = static_cast<long long>(std::chrono::duration<double, std::nano>(Clock::now().time_since_epoch()).count());
+      std::printf("restart: killed pid %d (SIGKILL) at %.1f s; pid %d serves again after %.0f ms\n", srv.pid, o.restart_at,
+                  back.pid, ms_since(window_start) - o.restart_at * 1000);
+      srv.pid = back.pid;
+      for (auto& cl : clients) cl->restart_ns = ns;
+    });
+  }
 
   std::vector<double> health_ms;
   std::thread health([&] {
@@ -578,6 +784,12 @@ int run(const Options& o) {
   }
   while (ms_since(window_start) < o.seconds * 1000) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   health.join();
+  if (restarting) {
+    changer.join();
+    restarter.join();
+    stream_clients.stop();  // the rows are theirs until then
+    if (!check_restore(srv.port, clients, changes)) ok = false;
+  }
   const double window_s = ms_since(window_start) / 1000;
   if (!sweep_id.empty()) {
     auto r = control.Get("/api/sweeps/" + sweep_id);
@@ -688,18 +900,33 @@ int main(int argc, char** argv) {
       else if (a == "--client-threads") o.client_threads = static_cast<int>(value(1, 64));
       else if (a == "--followers") o.followers = true;
       else if (a == "--slow-readers") o.slow_readers = static_cast<int>(value(0, 1000));
+      else if (a == "--state-dir" && i + 1 < argc) o.state_dir = argv[++i];
+      else if (a == "--restart-at") o.restart_at = value(1, 600);
       else throw std::invalid_argument("unknown flag " + a);
     } catch (const std::exception& e) {
       std::cerr << "usv-load: " << e.what()
                 << "\nusage: usv-load [--server PATH] [--clients N] [--seconds S] [--churn N] [--probes N]\n"
                    "                [--frame-clients N] [--frame-requests N] [--compare] [--sweep-runs N]\n"
-                   "                [--followers] [--slow-readers N] [--client-threads N] [--check]\n";
+                   "                [--followers] [--slow-readers N] [--client-threads N] [--check]\n"
+                   "                [--state-dir DIR] [--restart-at S]\n";
       return 2;
     }
+  }
+  if (o.restart_at > 0 && o.restart_at >= o.seconds - 2) {
+    std::cerr << "usv-load: --restart-at must leave 2 s of the window after it (--seconds)\n";
+    return 2;
+  }
+  // A restart needs a journal: a fresh one of its own unless one is given.
+  std::string own_dir;
+  if (o.restart_at > 0 && o.state_dir == "none") {
+    char tmpl[] = "/tmp/usv-load-state-XXXXXX";
+    if (mkdtemp(tmpl) == nullptr) return 2;
+    o.state_dir = own_dir = tmpl;
   }
   signal(SIGPIPE, SIG_IGN);
   curl_global_init(CURL_GLOBAL_DEFAULT);
   const int rc = run(o);
   curl_global_cleanup();
+  if (!own_dir.empty()) std::filesystem::remove_all(own_dir);
   return rc;
 }
