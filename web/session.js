@@ -72,6 +72,9 @@ function onEvent(msg) {
 }
 
 let reconnectTimer = null;
+// What the banner says once the stream is open again ('' hides it): that
+// the session was not kept, when a new one had to be started.
+let afterReconnect = '';
 export function openStream() {
   if (state.es) state.es.close();
   // About 250 samples per simulated second whatever the speed (up to the
@@ -82,7 +85,10 @@ export function openStream() {
   const es = new EventSource(`/api/sessions/${state.id}/stream?samples_per_s=${perSecond}${resume}`);
   state.es = es;
   es.onmessage = onEvent;
-  es.onopen = () => banner('');
+  es.onopen = () => {
+    banner(afterReconnect);
+    afterReconnect = '';
+  };
   es.addEventListener('gone', () => { es.close(); reconnect(); });
   es.onerror = () => {
     banner('Connection to the server lost: reconnecting…');
@@ -99,8 +105,10 @@ function reconnect() {
       const r = await api('GET', `/api/sessions/${state.id}`);
       if (r.ok) { openStream(); return; }
       if (r.status === 404 && !state.follow) {
-        // The server restarted or reclaimed the session: start again with the same setup.
+        // The server did not keep the session (no journal, or it was
+        // reclaimed): start again with the same setup, and say so.
         await createSession(nonDefaultParams());
+        afterReconnect = 'The server did not keep the session (it restarted without its journal, or ended it): this is a new run with the same setup.';
         openStream();
         return;
       }

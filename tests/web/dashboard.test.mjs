@@ -18,9 +18,11 @@ const { chromium } = createRequire(path.join(web, 'package.json'))('playwright-c
 
 let server, port, base, browser;
 
-function startServer(fixedPort = 0) {
+// stateDir: the journal's directory, or none (the sessions end with the server).
+function startServer(fixedPort = 0, stateDir = 'none') {
   return new Promise((resolve, reject) => {
-    const child = spawn(serverBin, ['--host', '127.0.0.1', '--port', String(fixedPort), '--web', web], { stdio: ['ignore', 'pipe', 'inherit'] });
+    const child = spawn(serverBin, ['--host', '127.0.0.1', '--port', String(fixedPort), '--web', web, '--state-dir', stateDir],
+                        { stdio: ['ignore', 'pipe', 'inherit'] });
     let out = '';
     child.stdout.on('data', (d) => {
       out += d;
@@ -795,7 +797,7 @@ describe('dashboard', () => {
     for (const p of [page, follower, phone]) await p.close();
   });
 
-  it('reconnects by itself after a server restart and says so meanwhile', async () => {
+  it('reconnects by itself after a restart without a journal, says so meanwhile, and that the session is new', async () => {
     const { page } = await openPage(`${base}/`);
     const oldId = await sessionId(page);
     await stopServer(server);
@@ -806,10 +808,55 @@ describe('dashboard', () => {
       const id = document.querySelector('[data-testid=session-id]').textContent;
       return id && id !== old;
     }, oldId, { timeout: 10000 });
-    await page.waitForFunction(() => document.getElementById('banner').hidden, null, { timeout: 5000 });
+    // A server without its journal did not keep the session: the page says so plainly.
+    await page.waitForFunction(() => /did not keep the session/.test(document.getElementById('banner').textContent), null,
+                               { timeout: 5000 });
     const t1 = await simTime(page);
     await sleep(800);
     assert.ok((await simTime(page)) > t1);
     await page.close();
+  });
+
+  it('carries on in the same session, owner and follower, after a kill -9 and a restart on its state directory', async () => {
+    const stateDir = mkdtempSync(path.join(os.tmpdir(), 'usv-state-'));
+    await stopServer(server);
+    ({ child: server } = await startServer(port, stateDir));
+    const { page } = await openPage(`${base}/`);
+    const id = await sessionId(page);
+    const { page: follower } = await openPage(`${base}/?session=${id}`);
+    await sleep(1800);  // the journal keeps each session's position every second
+    const tBefore = await simTime(page);
+    await new Promise((resolve) => { server.once('exit', resolve); server.kill('SIGKILL'); });  // our own child
+    for (const p of [page, follower]) {
+      await p.waitForFunction(() => !document.getElementById('banner').hidden &&
+        /reconnecting/.test(document.getElementById('banner').textContent), null, { timeout: 5000 });
+    }
+    ({ child: server } = await startServer(port, stateDir));
+    for (const p of [page, follower]) {
+      await p.waitForFunction(() => document.getElementById('banner').hidden, null, { timeout: 8000 });
+      assert.equal(await sessionId(p), id);  // the same session, not a new one
+    }
+    await sleep(1000);
+    assert.ok((await simTime(page)) > tBefore);
+    // The plots' samples run on without a gap or a repeat across the outage:
+    // the stream's density (about 250 a second, steps of 4-5 ms) throughout,
+    // the backlog since the reconnect included (a lost stretch would be the
+    // outage, half a second or more).
+    for (const p of [page, follower]) {
+      const all = (await samples(p)).t;
+      // From a second before the kill on (a page's first event brings the
+      // history before it opened, thinned: that is not the outage).
+      const t = all.filter((v) => v >= tBefore - 1);
+      assert.ok(all[0] < tBefore - 1 && t.length > 100 && t[t.length - 1] > tBefore + 0.5, 'the samples span the outage');
+      const steps = t.slice(1).map((v, i) => v - t[i]);
+      assert.ok(steps.every((d) => d > 0), 'time only goes forward');
+      const worst = steps.indexOf(Math.max(...steps));
+      assert.ok(steps[worst] < 0.02, `no gap: the largest step is ${steps[worst]} s, after t = ${t[worst]} (the kill near ${tBefore})`);
+    }
+    await page.close();
+    await follower.close();
+    await stopServer(server);
+    ({ child: server } = await startServer(port));
+    rmSync(stateDir, { recursive: true, force: true });
   });
 });
