@@ -163,6 +163,9 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   signal(SIGPIPE, SIG_IGN);
+  // A file-size limit (ulimit -f) makes the journal's writes fail like a
+  // full disk: refused changes, not a killed server.
+  signal(SIGXFSZ, SIG_IGN);
 
   // Frames are drawn on one render thread that owns the OSMesa context and
   // encoded on the cores beside it. llvmpipe rasterizes on that thread

@@ -24,7 +24,9 @@ add_test(NAME cli.usv_sim COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.sh $
 add_test(NAME cli.usv_server_flags COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/server_flags_test.sh $<TARGET_FILE:usv-server>)
 # The paper's runs against the sums of what usv-sim wrote before the link existed.
 add_test(NAME cli.paper_outputs COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/paper_outputs_test.sh $<TARGET_FILE:usv-sim>)
-set_tests_properties(cli.usv_sim cli.usv_server_flags cli.paper_outputs PROPERTIES LABELS unit)
+# A full disk under the journal (a file-size limit, and a tmpfs as root).
+add_test(NAME cli.journal_full_disk COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/journal_full_test.sh $<TARGET_FILE:usv-server>)
+set_tests_properties(cli.usv_sim cli.usv_server_flags cli.paper_outputs cli.journal_full_disk PROPERTIES LABELS unit)
 
 add_executable(server_tests server/http_server_test.cpp server/http_message_test.cpp server/static_files_test.cpp server/session_manager_test.cpp server/comparison_test.cpp server/stream_writer_test.cpp server/stream_hub_test.cpp
                             server/experiment_test.cpp server/service_test.cpp server/units_test.cpp server/journal_test.cpp)
