@@ -89,6 +89,26 @@ Outcome<ControlRequest> parse_control(const json& body) {
   return r;
 }
 
+Outcome<NoteRequest> parse_note(const json& body) {
+  NoteRequest r;
+  for (const auto& [key, value] : body.items()) {
+    if (key == "title" || key == "text") {
+      const std::size_t most = key == "title" ? kMaxNoteTitle : kMaxNoteText;
+      if (!value.is_string() || value.get_ref<const std::string&>().size() > most) {
+        return Error::invalid(key + " must be a string of at most " + std::to_string(most) + " bytes.", key);
+      }
+      (key == "title" ? r.title : r.text) = value.get<std::string>();
+    } else if (key == "pause") {
+      if (!value.is_boolean()) return Error::invalid("pause must be true or false.", key);
+      r.pause = value.get<bool>();
+    } else {
+      return Error::invalid("'" + key + "' is not a note field (title, text, pause).", key);
+    }
+  }
+  if (r.title.empty()) return Error::invalid("A note needs a title.", "title");
+  return r;
+}
+
 Outcome<Overrides> parse_comparison(const json& body, bool empty) {
   Overrides o = empty ? Overrides::unquantized() : Overrides{};
   if (auto e = parameter_error(io::overrides_from_json(body, o, false))) return *e;

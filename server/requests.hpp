@@ -23,6 +23,9 @@ Outcome<nlohmann::json> parse_body(const std::string& body, bool allow_empty);
 Outcome<NewSession> parse_new_session(const nlohmann::json& body, const Params& defaults);
 // POST .../control: an action, a time scale, or both.
 Outcome<ControlRequest> parse_control(const nlohmann::json& body);
+// POST .../notes: a title (1 to kMaxNoteTitle characters), a text (at most
+// kMaxNoteText) and whether the run pauses there.
+Outcome<NoteRequest> parse_note(const nlohmann::json& body);
 // PUT .../comparison: its overrides; an empty body (`empty`) is the default
 // comparison, every channel unquantized.
 Outcome<Overrides> parse_comparison(const nlohmann::json& body, bool empty);

@@ -241,6 +241,13 @@ void Routes::sessions() {
       answer(res, service().control(a, *request, Clock::now()), 200, state_json);
     });
   });
+  http_.route("POST", R"(/api/sessions/([0-9a-f]+)/notes)", [this](const Request& req, Response& res) {
+    changing(req, res, false, [&](const Authorized& a, const json& body) {
+      auto request = parse_note(body);
+      if (!request) return send_error(res, request.error());
+      answer(res, service().add_note(a, *request, Clock::now()), 200, state_json);
+    });
+  });
   http_.route("GET", R"(/api/sessions/([0-9a-f]+)/frame\.png)", [this](const Request& req, Response& res) {
     const auto s = service().session(id_of(req));
     if (!s) return send_error(res, s.error());

@@ -254,6 +254,13 @@ Outcome<SessionView> Service::control(const Authorized& a, const ControlRequest&
   return kept([&]() -> Outcome<SessionView> { return changed(a.session(), a.session().control(r.action, r.time_scale, now)); });
 }
 
+Outcome<SessionView> Service::add_note(const Authorized& a, const NoteRequest& r, Clock::time_point now) {
+  return kept([&]() -> Outcome<SessionView> {
+    a.session().add_note(r.title, r.text, r.pause, now);
+    return a.session().view();
+  });
+}
+
 Outcome<SessionView> Service::set_comparison(const Authorized& a, const Overrides& o) {
   return kept([&]() -> Outcome<SessionView> { return changed(a.session(), parameter_error(a.session().set_comparison(o))); });
 }

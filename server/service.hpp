@@ -81,6 +81,14 @@ struct NewSession {
   std::optional<Experiment> experiment;
 };
 
+// A note typed into a live run: it appears on every screen of the session
+// at once (owner and followers) and is recorded in its experiment.
+inline constexpr std::size_t kMaxNoteTitle = 200, kMaxNoteText = 4000;
+struct NoteRequest {
+  std::string title, text;
+  bool pause = false;
+};
+
 struct ControlRequest {
   Action action = Action::kNone;
   std::optional<double> time_scale;
@@ -166,6 +174,7 @@ class Service {
   Outcome<Done> delete_session(const Authorized& a);
   Outcome<SessionView> patch_params(const Authorized& a, const ParamsEdit& edit);
   Outcome<SessionView> control(const Authorized& a, const ControlRequest& request, Clock::time_point now);
+  Outcome<SessionView> add_note(const Authorized& a, const NoteRequest& request, Clock::time_point now);
   Outcome<SessionView> set_comparison(const Authorized& a, const Overrides& o);
   Outcome<SessionView> edit_comparison(const Authorized& a, const OverridesEdit& edit);
   Outcome<Done> clear_comparison(const Authorized& a);

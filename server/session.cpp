@@ -425,6 +425,16 @@ std::optional<Error> Session::control(Action action, std::optional<double> time_
   return {};
 }
 
+void Session::add_note(std::string title, std::string text, bool pause, Clock::time_point now) {
+  std::lock_guard lock(m_);
+  ExperimentEvent e;
+  e.kind = EventKind::kNote;
+  e.title = std::move(title);
+  e.text = std::move(text);
+  e.pause = pause;
+  apply_event_locked(std::move(e), now);
+}
+
 std::vector<ParamError> Session::set_comparison(const Overrides& o) {
   std::lock_guard lock(m_);
   if (auto errors = validate_comparison(state_.requested, o); !errors.empty()) return errors;

@@ -184,6 +184,10 @@ class Session {
   // nullopt when done; an invalid time scale is refused and changes nothing.
   std::optional<Error> control(Action action, std::optional<double> time_scale, Clock::time_point now);
 
+  // A note at the current sample, as an experiment's note (and pausing there
+  // when `pause`): every stream of the session shows it.
+  void add_note(std::string title, std::string text, bool pause, Clock::time_point now);
+
   // The comparison lane (sim/comparison.hpp). set_comparison starts or
   // replaces it (a copy of the main loop at this sample, or a new run at
   // sample 0); edit_comparison applies `edit` to a copy of its overrides

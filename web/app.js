@@ -103,7 +103,7 @@ function enterFollowMode(id) {
   const b = $('follow-banner');
   b.hidden = false;
   b.textContent = `Following session ${id} read-only: you see its run live but cannot change it.`;
-  document.querySelectorAll('#panel-controls input, #panel-controls select, #group-link input, #btn-pause, #btn-step, #btn-reset, #compare-buttons button, #compare-buttons input, #cmp-swap, #cmp-remove, #open-experiment, #lesson, #btn-lesson')
+  document.querySelectorAll('#panel-controls input, #panel-controls select, #group-link input, #btn-pause, #btn-step, #btn-reset, #compare-buttons button, #compare-buttons input, #cmp-swap, #cmp-remove, #open-experiment, #lesson, #btn-lesson, #note-form input, #btn-note')
     .forEach((el) => { el.disabled = true; });
 }
 

@@ -2,7 +2,7 @@
 // replayed as a new session, this session's own experiment downloaded, and
 // the latest note the run reached (followers see the same one at the same
 // moment).
-import { $, state, api, onAnswer, onStreamEvent } from './store.js';
+import { $, state, api, applyAnswer, onAnswer, onStreamEvent } from './store.js';
 import { adoptSession, control, openStream } from './session.js';
 import { downloadText as download } from './download.js';
 
@@ -57,6 +57,20 @@ export async function wireExperiments() {
     if (f) openExperimentFile(f);
   });
   $('note-continue').addEventListener('click', () => control({ action: 'resume' }));
+  // A note typed into the live run: every screen of the session shows it,
+  // and the experiment keeps it at its sample.
+  $('note-form').addEventListener('submit', async (e) => {
+    e.preventDefault();
+    const title = $('note-new-title').value.trim();
+    if (!title) { $('experiment-status').textContent = 'A note needs a title.'; return; }
+    const r = await api('POST', `/api/sessions/${state.id}/notes`,
+      { title, text: $('note-new-text').value, pause: $('note-new-pause').checked });
+    if (!r.ok) { $('experiment-status').textContent = `The note was refused: ${(r.json && r.json.error) || `HTTP ${r.status}`}`; return; }
+    applyAnswer(r.json);
+    $('note-new-title').value = '';
+    $('note-new-text').value = '';
+    $('experiment-status').textContent = 'Note added.';
+  });
   const lessons = await (await fetch('/api/lessons')).json();
   for (const l of lessons.lessons) {
     const o = new Option(l.title, l.id);

@@ -201,5 +201,41 @@ TEST_F(ServiceTest, ASweepRunsToItsEndAndOnlyItsTokenCancelsIt) {
   EXPECT_EQ(done->rows[2][0], 0.01);  // the swept value beside each row
 }
 
+// A note typed into a live run: on the session at once (every stream reads
+// it there), in its experiment at its sample, and pausing when asked.
+TEST_F(ServiceTest, ANoteTypedIntoARunIsShownRecordedAndMayPause) {
+  auto s = create();
+  service.manager().tick(t0 + 250ms);
+  const std::string hostile = "<img src=x onerror=alert(1)> & \"quotes\"";
+  const auto r = service.add_note(owner(s), {hostile, "Watch the rudder.", false}, t0 + 250ms);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->note.title, hostile);  // as text, whatever it holds
+  EXPECT_EQ(r->note.k, 250);
+  EXPECT_EQ(r->status, SessionStatus::kRunning);
+  const StreamBatch b = s->stream_batch(-1, 10);
+  EXPECT_EQ(b.note.text, "Watch the rudder.");
+  const auto paused = service.add_note(owner(s), {"Stop here", "", true}, t0 + 250ms);
+  ASSERT_TRUE(paused);
+  EXPECT_EQ(paused->status, SessionStatus::kPaused);
+  EXPECT_EQ(paused->note.index, 1);
+  const auto x = service.experiment(s->id());
+  ASSERT_TRUE(x);
+  ASSERT_EQ(x->events.size(), 2u);  // the two notes (the second pauses where it is)
+  EXPECT_EQ(x->events[0].kind, EventKind::kNote);
+  EXPECT_EQ(x->events[0].title, hostile);
+  EXPECT_EQ(x->events[0].k, 250);
+  EXPECT_TRUE(x->events[1].pause);
+  // Only the owner may; a bad note changes nothing.
+  EXPECT_FALSE(service.authorize(s->id(), "", t0));
+  for (const json& bad : {json{{"text", "no title"}}, json{{"title", ""}}, json{{"title", 5}},
+                          json{{"title", std::string(kMaxNoteTitle + 1, 'a')}}, json{{"title", "t"}, {"pause", "yes"}},
+                          json{{"title", "t"}, {"color", "red"}}}) {
+    const auto parsed = parse_note(bad);
+    ASSERT_FALSE(parsed) << bad.dump();
+    EXPECT_EQ(parsed.error().kind, ErrorKind::kInvalid);
+  }
+  EXPECT_EQ(service.experiment(s->id())->events.size(), 2u);
+}
+
 }  // namespace
 }  // namespace usv::server

@@ -743,6 +743,34 @@ describe('dashboard', () => {
     await page.close();
   });
 
+  it('a note typed into the live run shows on the owner\'s and a follower\'s screen as text, and the experiment keeps it', async () => {
+    const { page } = await openPage(`${base}/`);
+    const id = await sessionId(page);
+    const { page: follower } = await openPage(`${base}/?session=${id}`);
+    assert.ok(await follower.isDisabled('#btn-note'), 'a follower cannot add one');
+    const hostile = '<img src=x onerror="window.__pwned=1"> Look at the rudder';
+    await page.fill('#note-new-title', hostile);
+    await page.fill('#note-new-text', 'It chatters at chi = 0.01.');
+    await page.click('#btn-note');
+    for (const p of [page, follower]) {
+      await p.waitForFunction((t) => document.getElementById('note-title').textContent === t, hostile, { timeout: 5000 });
+      assert.equal(await p.textContent('#note-text'), 'It chatters at chi = 0.01.');
+      assert.equal(await p.evaluate(() => document.querySelectorAll('#note-panel img').length), 0, 'shown as text, not markup');
+      assert.equal(await p.evaluate(() => window.__pwned), undefined);
+    }
+    const x = await (await fetch(`${base}/api/sessions/${id}/experiment`)).json();
+    const notes = x.events.filter((e) => e.note);
+    assert.equal(notes.length, 1);
+    assert.equal(notes[0].note.title, hostile);
+    // A pausing note pauses the run.
+    await page.check('#note-new-pause');
+    await page.fill('#note-new-title', 'Stop and look');
+    await page.click('#btn-note');
+    await page.waitForFunction(() => document.getElementById('status').textContent === 'paused', null, { timeout: 5000 });
+    await page.close();
+    await follower.close();
+  });
+
   it('the page comes with its security headers, and the policy is really enforced', async () => {
     const page = await browser.newPage();
     openPages.add(page);
