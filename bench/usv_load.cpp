@@ -848,7 +848,9 @@ int run(const Options& o) {
     if (comparing != o.clients) ok = false;
   }
   if (gaps.empty() || health_ms.empty() || (o.probes > 0 && probe_lat.empty())) ok = false;
-  if (!rtf.empty() && percentile(rtf, 0) < 0.9) ok = false;  // a session fell out of real time
+  // A session fell out of real time (with --restart-at the outage is a pause
+  // of each run: check_restore checks what comes after it instead).
+  if (!rtf.empty() && percentile(rtf, 0) < 0.9 && o.restart_at <= 0) ok = false;
 
   // Phase 4: SIGTERM with every stream open.
   const auto t_term = Clock::now();

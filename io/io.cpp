@@ -319,13 +319,13 @@ json comparison_summary_to_json(const Params& main, const Overrides& o, const Ru
 
 json columns_to_json() {
   json rows = json::array();
-  for (const SampleColumn& c : kSampleColumns) {
-    rows.push_back({{"name", c.name},
-                    {"unit", c.unit},
-                    {"label", c.label},
-                    {"description", c.description},
-                    {"streamed", c.streamed}});
-  }
+  auto add = [&](const SampleColumn& c, bool link) {
+    json row = {{"name", c.name}, {"unit", c.unit}, {"label", c.label}, {"description", c.description}, {"streamed", c.streamed}};
+    if (link) row["link"] = true;  // in the CSV and the stream only when the link is on
+    rows.push_back(std::move(row));
+  };
+  for (const SampleColumn& c : kSampleColumns) add(c, false);
+  for (const SampleColumn& c : kLinkColumns) add(c, true);
   return rows;
 }
 

@@ -7,6 +7,7 @@ namespace usv::server {
 StreamRow stream_row(const Sample& s, const Params& p) {
   StreamRow row;
   for (std::size_t c = 0; c < kStreamColumns.size(); ++c) row[c] = kStreamColumns[c].value(s, p);
+  for (std::size_t c = 0; c < kLinkColumns.size(); ++c) row[kStreamColumnCount + c] = kLinkColumns[c].value(s, p);
   return row;
 }
 

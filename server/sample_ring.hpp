@@ -10,8 +10,11 @@
 
 namespace usv::server {
 
-// One sample's streamed columns, in kStreamColumns order.
-using StreamRow = std::array<double, kStreamColumnCount>;
+// One sample's streamed columns, in kStreamColumns order, then the
+// receivers' (kLinkColumns), which a stream carries only while the link is
+// on (on the ideal link they repeat Q(psi), Q(r), Q(tau)).
+inline constexpr std::size_t kStreamRowSize = kStreamColumnCount + kLinkColumns.size();
+using StreamRow = std::array<double, kStreamRowSize>;
 StreamRow stream_row(const Sample& s, const Params& p);
 
 class SampleRing {

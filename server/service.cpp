@@ -135,6 +135,9 @@ void Service::restore_sessions(Clock::time_point now) {
     ++restored_.sessions;
   }
   restored_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // Every restored session from now on: the time the others took is no lag of its own.
+  const Clock::time_point paced = now + std::chrono::duration_cast<Clock::duration>(std::chrono::steady_clock::now() - t0);
+  for (const auto& s : manager_.list()) s->pace_from(paced);
 }
 
 void Service::checkpoint(bool force) {

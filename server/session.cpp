@@ -70,6 +70,11 @@ void Session::keep_changes(EventSink sink) {
   sink_ = std::move(sink);
 }
 
+void Session::pace_from(Clock::time_point now) {
+  std::lock_guard lock(m_);
+  reanchor(now);
+}
+
 SessionRecord Session::record() const {
   std::lock_guard lock(m_);
   SessionRecord r;
@@ -522,6 +527,7 @@ StreamBatch Session::stream_batch(long long after, std::size_t max_rows, long lo
   std::lock_guard lock(m_);
   StreamBatch b;
   copy_status_locked(b);
+  b.link = link_active(state_.run->main().params());
   // In this run's samples: a position before it is its start (-1).
   const long long after_k = after < 0 ? -1 : std::max(-1LL, after - stream_base_);
   const long long first = std::max(after_k + 1, ring_.first_k());

@@ -93,6 +93,7 @@ struct StreamBatch : SessionStatusView {
   // before it was set with a history, nor after it diverged).
   std::vector<StreamRow> cmp_rows;
   std::vector<char> cmp_has;
+  bool link = false;             // the main loop's link is on: its rows' receivers' columns are streamed
   long long skipped = 0;         // samples after the cursor the ring no longer held
   long long last_k = -1;         // the client's new cursor (a stream position: stream_batch)
   bool changed = false;          // false: nothing new since the cursor (heartbeat)
@@ -153,6 +154,9 @@ class Session {
   static std::shared_ptr<Session> restore(const SessionRecord& r, Clock::time_point now, std::vector<std::string>& problems);
   // Every later change goes to `sink` first (the journal).
   void keep_changes(EventSink sink);
+  // Paced from `now` on, from the sample it is at (a restored session once
+  // every session is restored: the outage and the restore are a pause).
+  void pace_from(Clock::time_point now);
 
   // The position, and a snapshot when `snapshot_after` samples were stepped
   // or changes made since the last one (any change at all when `force`):

@@ -198,7 +198,9 @@ std::shared_ptr<const StreamChannel::SharedEvent> StreamHub::Thread::make_event(
   // tick), and share it with the streams at the same cursor.
   const long long up_to = shared && shared->last_k >= s.cursor ? shared->last_k : -1;
   const StreamBatch b = session.stream_batch(s.cursor, std::max(s.max_rows, s.catch_up_rows), s.catch_up_rows > 0 ? -1 : up_to);
-  s.catch_up_rows = 0;
+  // Until the resumed stream's first rows have gone out (a client ahead of a
+  // restored session waits for it, and the run may then come in a burst).
+  if (b.changed) s.catch_up_rows = 0;
   auto made = encode(b);
   if (b.changed) session.channel().store_shared_event(made);  // rows to share; a bare change is this stream's
   return made;

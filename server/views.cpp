@@ -144,9 +144,23 @@ void stream_event_into(json::object_t& o, const std::string& id, const std::stri
   json::object_t& columns = as_object(slot(o, "samples"));
   slot(columns, "k") = b.ks;
   columns_into(columns, "", b.rows);
+  // The receivers' values while the link is on (section 14): what the
+  // controller and the ship hold, to plot over what was sent.
+  for (std::size_t c = 0; c < kLinkColumns.size(); ++c) {
+    const std::string key(kLinkColumns[c].name);
+    if (!b.link) {
+      erase_key(columns, key);
+      continue;
+    }
+    json& col = slot(columns, key);
+    if (!col.is_array()) col = json::array();
+    json::array_t& a = *col.get_ptr<json::array_t*>();
+    a.resize(b.rows.size());
+    for (std::size_t i = 0; i < b.rows.size(); ++i) a[i] = b.rows[i][kStreamColumnCount + c];
+  }
   if (!b.cmp_rows.empty()) {
     columns_into(columns, kComparisonPrefix, b.cmp_rows, &b.cmp_has);
-  } else if (columns.size() > kStreamColumns.size() + 1) {  // the comparison's, from an earlier event
+  } else if (columns.size() > kStreamColumns.size() + 1 + (b.link ? kLinkColumns.size() : 0)) {  // the comparison's, from an earlier event
     std::string key(kComparisonPrefix);
     for (const SampleColumn& c : kStreamColumns) {
       key.resize(kComparisonPrefix.size());
@@ -192,11 +206,14 @@ json schema_json(const Params& defaults, const BatchOptions& batch_limits) {
   schema["time_scale"] = {{"min", kMinTimeScale}, {"max", kMaxTimeScale}, {"default", kDefaultTimeScale}};
   json streamed = json::array();
   for (const SampleColumn& c : kStreamColumns) streamed.push_back(c.name);
+  json link_fields = json::array();  // streamed while the link is on
+  for (const SampleColumn& c : kLinkColumns) link_fields.push_back(c.name);
   schema["stream"] = {{"rate_default", kDefaultEventRate},
                       {"rate_max", kMaxEventRate},
                       {"samples_per_s_default", kDefaultSamplesPerSecond},
                       {"samples_per_s_max", kMaxSamplesPerSecond},
-                      {"fields", streamed}};
+                      {"fields", streamed},
+                      {"link_fields", link_fields}};
   json cmp_fields = json::array();
   for (const SampleColumn& c : kStreamColumns) cmp_fields.push_back(std::string(kComparisonPrefix).append(c.name));
   json shared = json::array();

@@ -112,7 +112,7 @@ async function main() {
   state.order = schema.params;
   state.ship = schema.ship;
   state.streamCaps = schema.stream;
-  state.buffer = new SampleBuffer([...schema.stream.fields, ...schema.comparison.fields]);
+  state.buffer = new SampleBuffer([...schema.stream.fields, ...schema.stream.link_fields, ...schema.comparison.fields]);
   const ts = $('time-scale');
   for (const v of TIME_SCALES.filter((x) => x >= schema.time_scale.min && x <= schema.time_scale.max)) {
     ts.append(new Option(`${v}×`, String(v), false, v === schema.time_scale.default));

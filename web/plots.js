@@ -117,6 +117,10 @@ const PLOTS = [
   // The lemmas hold after the transient: these two draw from the settling time on.
   { id: 'plot-lemma2', settled: true, series: [['eso_error_norm', 'cyan'], ['lemma2_bound', 'ok']] },
   { id: 'plot-lemma3', settled: true, series: [['tau_gap', 'accent'], ['tau_gap_bound', 'ok'], ['xbar2_gap', 'fg'], ['xbar2_gap_bound', 'muted']] },
+  // The link's panel: each receiver's value over what its sender sent (the
+  // receivers' columns come only while the link is on: gaps otherwise).
+  { id: 'plot-link-psi', link: true, series: [['q_psi', 'accent'], ['rx_psi', 'cyan']] },
+  { id: 'plot-link-tau', link: true, series: [['q_tau', 'accent'], ['rx_tau', 'cyan']] },
 ];
 const DERIVED_LABELS = { err: 'ψ − ψd', lemma2_bound: 'bound (33)' };
 // The comparison's series: the same colour, lighter (half opaque). Dashed
@@ -163,7 +167,7 @@ export class Plots {
       const main = p.series.map(([name, hue, show]) => ({ name, stroke: color(hue), show: show !== false, label: label(name) }));
       // The desired heading is the main loop's unless the comparison has its own scenario.
       const own = (name) => name !== 'lemma2_bound' && (this.cmpDesired || !SHARED.includes(name));
-      const cmp = !this.comparison ? [] : p.series.filter(([name]) => own(name)).map(([name, hue, show]) => ({
+      const cmp = !this.comparison || p.link ? [] : p.series.filter(([name]) => own(name)).map(([name, hue, show]) => ({
         name: CMP + name, stroke: lighter(color(hue)), show: show !== false && this.showComparison, label: `${label(name)} cmp`, cmp: true }));
       const all = [...main, ...cmp];
       const opts = {
@@ -192,7 +196,7 @@ export class Plots {
       const prev = old[index];
       el.dataset.onScreen = String(prev ? prev.visible : true);
       return { chart, cols: all.map((s) => s.name), cmpIndex: all.flatMap((s, i) => (s.cmp ? [i + 1] : [])),
-        el, visible: prev ? prev.visible : true, stale: true, settled: !!p.settled };
+        el, visible: prev ? prev.visible : true, stale: true, settled: !!p.settled, sparse: !!p.link };
     });
   }
   // Adds or removes the comparison's series (the charts are rebuilt);
@@ -228,7 +232,7 @@ export class Plots {
       }
       const d = envelope(c.settled ? settled : view, c.cols, Math.max(100, Math.floor((c.el.clientWidth || 600) / 2)));
       // With a comparison, any column may have samples without a value (NaN).
-      c.chart.setData([d.t, ...c.cols.map((col) => (this.comparison ? gaps(d[col]) : d[col]))]);
+      c.chart.setData([d.t, ...c.cols.map((col) => (this.comparison || c.sparse ? gaps(d[col]) : d[col]))]);
       c.el.dataset.points = String(d.t.length);
       c.el.dataset.from = d.t.length ? String(d.t[0]) : '';
       c.stale = false;

@@ -126,7 +126,10 @@ TEST(CsvTest, HeaderNamesEveryColumnOfTheTableInOrder) {
 
 TEST(ColumnsJsonTest, EveryColumnHasAUnitALabelAndADescription) {
   const json cols = columns_to_json();
-  ASSERT_EQ(cols.size(), kSampleColumns.size());
+  ASSERT_EQ(cols.size(), kSampleColumns.size() + kLinkColumns.size());  // the receivers' last, marked
+  EXPECT_EQ(cols.back()["name"], "rx_tau");
+  EXPECT_TRUE(cols.back()["link"].get<bool>());
+  EXPECT_FALSE(cols.front().contains("link"));
   std::size_t streamed = 0;
   for (const json& c : cols) {
     EXPECT_FALSE(c["label"].get<std::string>().empty()) << c;

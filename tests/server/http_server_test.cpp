@@ -69,8 +69,9 @@ TEST(HttpServerTest, TheServersDefaultsStartEverySessionAndTheSchemaSaysSo) {
 TEST(HttpServerTest, SchemaServesTheColumnsTheLimitsAndTheShip) {
   TestServer s;
   const json schema = get_json(s, "/api/schema");
-  ASSERT_EQ(schema["columns"].size(), kSampleColumns.size());
+  ASSERT_EQ(schema["columns"].size(), kSampleColumns.size() + kLinkColumns.size());
   EXPECT_EQ(schema["stream"]["fields"].size(), kStreamColumnCount);
+  EXPECT_EQ(schema["stream"]["link_fields"], json::array({"rx_psi", "rx_r", "rx_tau"}));
   EXPECT_EQ(schema["stream"]["samples_per_s_max"], 2000);
   EXPECT_EQ(schema["time_scale"]["min"], 0.1);
   EXPECT_EQ(schema["time_scale"]["max"], 50);
@@ -83,7 +84,32 @@ TEST(HttpServerTest, SchemaServesTheColumnsTheLimitsAndTheShip) {
   SseReader::Event ev;
   ASSERT_TRUE(reader.wait_for([](const json& e) { return !e["samples"]["k"].empty(); }, 3000ms, &ev));
   for (const json& f : schema["stream"]["fields"]) EXPECT_TRUE(ev.data["samples"].contains(f.get<std::string>())) << f;
-  EXPECT_EQ(ev.data["samples"].size(), kStreamColumnCount + 1);  // and k
+  EXPECT_EQ(ev.data["samples"].size(), kStreamColumnCount + 1);  // and k: on the ideal link, no receivers' columns
+}
+
+// With the link on, a stream carries the receivers' columns too: what the
+// controller and the ship hold, against what was sent.
+TEST(HttpServerTest, AStreamCarriesTheReceiversValuesWhileTheLinkIsOn) {
+  TestServer s;
+  const Created c = create_session(s, R"({"delay_tau": 5})");
+  SseReader reader(s, "/api/sessions/" + c.id + "/stream?samples_per_s=1000");
+  SseReader::Event ev;
+  ASSERT_TRUE(reader.wait_for([](const json& e) { return e["samples"]["k"].size() > 20; }, 3000ms, &ev));
+  const json& smp = ev.data["samples"];
+  EXPECT_EQ(smp.size(), kStreamColumnCount + 1 + kLinkColumns.size());
+  // Q(tau) arrives 5 samples late: the ship's receiver holds what was sent 5 samples before.
+  const auto& k = smp["k"];
+  long long checked = 0;
+  for (std::size_t i = 0; i < k.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (k[j].get<long long>() + 5 == k[i].get<long long>() && k[j].get<long long>() > 0) {
+        EXPECT_EQ(smp["rx_tau"][i], smp["q_tau"][j]) << "sample " << k[i];
+        ++checked;
+      }
+    }
+    EXPECT_EQ(smp["rx_psi"][i], smp["q_psi"][i]);  // its own link is ideal
+  }
+  EXPECT_GT(checked, 5);
 }
 
 TEST(HttpServerTest, CreateAnswersIdTokenAndParamsAndListHidesTokens) {

@@ -545,6 +545,20 @@ describe('dashboard', () => {
     assert.equal(rows.q_psi[1], 0, 'Q(psi) loses nothing');
     const server = (await getSession(id)).metrics.link.q_tau;
     assert.ok(server.sent >= sent && server.lost >= lost, 'the panel shows the server\'s counts, a moment old');
+    // Each receiver's value is plotted over its sender's: the stream carries
+    // rx_* while the link is on, and Q(tau) held lags Q(tau) sent where
+    // messages were lost (a fifth of them) while Q(psi) held is Q(psi).
+    for (const plot of ['plot-link-psi', 'plot-link-tau']) {
+      await page.waitForFunction((i) => Number(document.getElementById(i).dataset.points) > 50, plot);
+    }
+    assert.equal(await page.getAttribute('#plot-link-tau', 'data-series'), 'q_tau rx_tau');
+    const smp = await samples(page);
+    const on = smp.t.map((_, i) => i).filter((i) => !Number.isNaN(smp.rx_tau[i]));
+    assert.ok(on.length > 100, `${on.length} samples with the receivers' columns`);
+    const differ = on.filter((i) => smp.rx_tau[i] !== smp.q_tau[i]).length;
+    assert.ok(differ > 0 && differ < on.length, `Q(tau) held differs from Q(tau) sent at ${differ} of ${on.length} samples`);
+    assert.ok(on.every((i) => smp.rx_psi[i] === smp.q_psi[i]), 'over its ideal link Q(psi) arrives at once');
+    assert.ok(Number.isNaN(smp.rx_tau[0]), 'before the link was on, no receivers\' columns');
     // An out-of-range loss is refused with the server's reason and changes nothing.
     await page.fill('#param-loss_tau', '1.5');
     await page.press('#param-loss_tau', 'Enter');
