@@ -359,7 +359,11 @@ class StreamClients {
     std::vector<CURL*> easies;
     for (Client* c : clients) {
       CURL* e = curl_easy_init();
-      const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/api/sessions/" + c->session.id + "/stream";
+      // Checking every sample (--restart-at): events of up to 200 rows, 10 a
+      // second, so that no event is thinned unless its stream stalls for 2 s
+      // (a stall of a busy machine is not what the check is about).
+      const std::string url = "http://127.0.0.1:" + std::to_string(port) + "/api/sessions/" + c->session.id + "/stream" +
+                              (reconnect_ ? "?rate=10&samples_per_s=2000" : "");
       curl_easy_setopt(e, CURLOPT_URL, url.c_str());
       curl_easy_setopt(e, CURLOPT_WRITEFUNCTION, on_curl_bytes);
       curl_easy_setopt(e, CURLOPT_WRITEDATA, c);

@@ -9,7 +9,7 @@
 // committed with synchronous=FULL (the WAL fsynced) before the change takes
 // effect and before its request is answered; a record that cannot be
 // committed refuses the change. Positions and snapshots are committed in one
-// transaction a second by the service's checkpoint thread.
+// transaction every half second by the service's checkpoint thread.
 //
 // One connection, used under one lock; two servers cannot share a directory
 // (a lock file says so).

@@ -62,7 +62,7 @@ struct ServiceOptions {
   // stepped (or 32 changes made).
   std::string state_dir;
   std::int64_t state_max_bytes = 256ll << 20;
-  std::chrono::milliseconds checkpoint_every{1000};
+  std::chrono::milliseconds checkpoint_every{500};
   long long snapshot_after = 5000;
 };
 

@@ -866,7 +866,7 @@ describe('dashboard', () => {
     const { page } = await openPage(`${base}/`);
     const id = await sessionId(page);
     const { page: follower } = await openPage(`${base}/?session=${id}`);
-    await sleep(1800);  // the journal keeps each session's position every second
+    await sleep(1800);  // the journal keeps each session's position every half second
     const tBefore = await simTime(page);
     await new Promise((resolve) => { server.once('exit', resolve); server.kill('SIGKILL'); });  // our own child
     for (const p of [page, follower]) {
