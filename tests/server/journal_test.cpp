@@ -126,6 +126,7 @@ TEST(JournalTest, ARestoredSessionContinuesTheSameRunBitForBit) {
   a.checkpoint(false);  // a position, no snapshot (fewer than 5000 samples since)
   a.manager().tick(t0 + 4200ms);
   ASSERT_TRUE(a.patch_params(*owner, edit({{"c2", 2.5}})));  // after the last position
+  ASSERT_TRUE(a.patch_params(*owner, edit({{"dt", 0.002}})));  // on reset: pending
   ASSERT_FALSE(a.patch_params(*owner, edit({{"c2", -1}})));  // refused: never kept
   const long long k_crash = s->view().sample.k;
   const Experiment before = *a.experiment(s->id());
@@ -143,6 +144,8 @@ TEST(JournalTest, ARestoredSessionContinuesTheSameRunBitForBit) {
   EXPECT_EQ(v.sample.k, k_crash);
   EXPECT_EQ(v.requested.c2, 2.5);
   EXPECT_EQ(v.requested.chi, 0.02);
+  EXPECT_EQ(v.requested.dt, 0.002);  // still pending: the run in force keeps its own
+  EXPECT_EQ(v.in_force.dt, 0.001);
   ASSERT_TRUE(v.comparison.has_value());
   EXPECT_EQ(v.status, SessionStatus::kRunning);
   const Experiment after = *b.experiment(s->id());
