@@ -94,7 +94,12 @@ TEST(HttpServerTest, AStreamCarriesTheReceiversValuesWhileTheLinkIsOn) {
   const Created c = create_session(s, R"({"delay_tau": 5})");
   SseReader reader(s, "/api/sessions/" + c.id + "/stream?samples_per_s=1000");
   SseReader::Event ev;
-  ASSERT_TRUE(reader.wait_for([](const json& e) { return e["samples"]["k"].size() > 20; }, 3000ms, &ev));
+  // An event of consecutive samples (the first one brings the history before
+  // the stream opened, thinned; a slow build may thin more of them).
+  ASSERT_TRUE(reader.wait_for([](const json& e) {
+    const json& k = e["samples"]["k"];
+    return k.size() > 10 && k.back().get<long long>() - k.front().get<long long>() == static_cast<long long>(k.size()) - 1;
+  }, 10000ms, &ev));
   const json& smp = ev.data["samples"];
   EXPECT_EQ(smp.size(), kStreamColumnCount + 1 + kLinkColumns.size());
   // Q(tau) arrives 5 samples late: the ship's receiver holds what was sent 5 samples before.
