@@ -527,7 +527,7 @@ StreamBatch Session::stream_batch(long long after, std::size_t max_rows, long lo
   std::lock_guard lock(m_);
   StreamBatch b;
   copy_status_locked(b);
-  b.link = link_active(state_.run->main().params());
+  b.link = state_.run->main().link_on();
   // In this run's samples: a position before it is its start (-1).
   const long long after_k = after < 0 ? -1 : std::max(-1LL, after - stream_base_);
   const long long first = std::max(after_k + 1, ring_.first_k());

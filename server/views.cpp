@@ -121,21 +121,27 @@ json detail_json(const SessionView& v) {
 
 namespace {
 
-// The rows' streamed columns as arrays, each named with `prefix`; a row that
-// `has` marks absent is null. Written over the arrays already there.
+// Column c of the rows as the array `key`; a row that `has` marks absent is
+// null. Written over the array already there.
+void column_into(json::object_t& samples, const std::string& key, const std::vector<StreamRow>& rows, std::size_t c,
+                 const std::vector<char>* has = nullptr) {
+  json& col = slot(samples, key);
+  if (!col.is_array()) col = json::array();
+  json::array_t& a = *col.get_ptr<json::array_t*>();
+  a.resize(rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (has == nullptr || (*has)[i]) a[i] = rows[i][c];
+    else a[i] = nullptr;
+  }
+}
+
+// The rows' streamed columns as arrays, each named with `prefix`.
 void columns_into(json::object_t& samples, std::string_view prefix, const std::vector<StreamRow>& rows,
                   const std::vector<char>* has = nullptr) {
   std::string key(prefix);
   for (std::size_t c = 0; c < kStreamColumns.size(); ++c) {
     key.resize(prefix.size());
-    json& col = slot(samples, key.append(kStreamColumns[c].name));
-    if (!col.is_array()) col = json::array();
-    json::array_t& a = *col.get_ptr<json::array_t*>();
-    a.resize(rows.size());
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      if (has == nullptr || (*has)[i]) a[i] = rows[i][c];
-      else a[i] = nullptr;
-    }
+    column_into(samples, key.append(kStreamColumns[c].name), rows, c, has);
   }
 }
 
@@ -148,15 +154,8 @@ void stream_event_into(json::object_t& o, const std::string& id, const std::stri
   // controller and the ship hold, to plot over what was sent.
   for (std::size_t c = 0; c < kLinkColumns.size(); ++c) {
     const std::string key(kLinkColumns[c].name);
-    if (!b.link) {
-      erase_key(columns, key);
-      continue;
-    }
-    json& col = slot(columns, key);
-    if (!col.is_array()) col = json::array();
-    json::array_t& a = *col.get_ptr<json::array_t*>();
-    a.resize(b.rows.size());
-    for (std::size_t i = 0; i < b.rows.size(); ++i) a[i] = b.rows[i][kStreamColumnCount + c];
+    if (b.link) column_into(columns, key, b.rows, kStreamColumnCount + c);
+    else erase_key(columns, key);
   }
   if (!b.cmp_rows.empty()) {
     columns_into(columns, kComparisonPrefix, b.cmp_rows, &b.cmp_has);

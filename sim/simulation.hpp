@@ -47,6 +47,8 @@ class Simulation {
 
   const Sample& sample() const { return sample_; }
   const Params& params() const { return params_; }
+  // Whether the link is simulated (link_active of the parameters in force).
+  bool link_on() const { return link_on_; }
   Metrics metrics() const;
   RunStatus status() const { return status_; }
   const std::string& divergence_reason() const { return reason_; }
