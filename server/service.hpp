@@ -59,7 +59,7 @@ struct ServiceOptions {
   // The journal (server/journal.hpp): the state directory (empty: none), its
   // bound, and how often the sessions' positions are kept (0: only by
   // checkpoint(), for tests) with a snapshot every `snapshot_after` samples
-  // stepped (or 32 changes made).
+  // on (or 32 changes made).
   std::string state_dir;
   std::int64_t state_max_bytes = 256ll << 20;
   std::chrono::milliseconds checkpoint_every{500};

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <tuple>
 
 #include "scene/scene_builder.hpp"
 #include "server/ids.hpp"
@@ -124,11 +123,8 @@ bool Session::restore_snapshot_locked(const std::vector<std::uint8_t>& bytes) {
   if (!r.ok() || std::memcmp(tag, kSessionSnapshotTag, sizeof tag) != 0) return false;
   std::optional<Lockstep> run = Lockstep::restore(loops);
   if (!run) return false;
-  // Read into a copy, so that a damaged tail leaves the session as it was.
-  const auto keep = std::make_tuple(state_.requested, status_, time_scale_, params_version_, note_, notes_seen_, seq_, stream_base_);
-  fields_locked(r);
+  fields_locked(r);  // a damaged tail leaves them half read: the caller then drops this session
   if (!r.done() || static_cast<int>(status_) < 0 || static_cast<int>(status_) > static_cast<int>(SessionStatus::kDiverged)) {
-    std::tie(state_.requested, status_, time_scale_, params_version_, note_, notes_seen_, seq_, stream_base_) = keep;
     return false;
   }
   state_.run = std::make_unique<Lockstep>(std::move(*run));
@@ -143,47 +139,62 @@ std::optional<SessionCheckpoint> Session::checkpoint(long long snapshot_after, b
   std::lock_guard lock(m_);
   SessionCheckpoint c;
   if (lost_) {
+    lost_ = false;  // said once; without a sink it is no longer kept
     c.lost = true;
     return c;
   }
-  const bool moved = seq_ != checkpoint_seq_ || steps_ != checkpoint_steps_;
-  const bool since_snapshot = seq_ != snapshot_seq_ || steps_ != snapshot_steps_;
+  if (!sink_) return std::nullopt;
+  const long long position = position_locked();
+  const bool moved = seq_ != checkpoint_seq_ || position != checkpoint_position_;
+  const bool since_snapshot = seq_ != snapshot_seq_ || position != snapshot_position_;
   if (!moved && !(force && since_snapshot)) return std::nullopt;
   c.events = seq_;
   c.k = state_.run->main().sample().k;
-  if (snapshot_seq_ < 0 || steps_ - snapshot_steps_ >= snapshot_after || seq_ - snapshot_seq_ >= 32 || (force && since_snapshot)) {
+  if (snapshot_seq_ < 0 || position - snapshot_position_ >= snapshot_after || seq_ - snapshot_seq_ >= 32 ||
+      (force && since_snapshot)) {
     c.snapshot = snapshot_locked();
     c.snapshot_events = seq_;
     snapshot_seq_ = seq_;
-    snapshot_steps_ = steps_;
+    snapshot_position_ = position;
   }
   checkpoint_seq_ = seq_;
-  checkpoint_steps_ = steps_;
+  checkpoint_position_ = position;
   return c;
 }
 
 std::shared_ptr<Session> Session::restore(const SessionRecord& r, Clock::time_point now, std::vector<std::string>& problems) {
-  auto s = std::make_shared<Session>(r.id, "", r.label, r.start.params, now, r.start.compare);
-  std::lock_guard lock(s->m_);
-  s->token_hash_ = r.token_hash;
-  s->created_ = r.created;
-  s->start_ = r.start;
-  s->start_.events.clear();
-  s->time_scale_ = r.start.time_scale;
-  s->script_ = r.start.events;
-  s->restoring_ = true;
+  // The session as it started; its snapshot read into it (or, when that
+  // fails, into none: a fresh one replays from the start).
+  auto fresh = [&] {
+    auto s = std::make_shared<Session>(r.id, "", r.label, r.start.params, now, r.start.compare);
+    std::lock_guard lock(s->m_);
+    s->token_hash_ = r.token_hash;
+    s->created_ = r.created;
+    s->start_ = r.start;
+    s->start_.events.clear();
+    s->time_scale_ = r.start.time_scale;
+    s->script_ = r.start.events;
+    return s;
+  };
+  std::shared_ptr<Session> s = fresh();
   std::size_t i = 0, n = r.events.size();
   if (!r.snapshot.empty()) {
+    std::unique_lock lock(s->m_);
     if (r.snapshot_events >= 0 && static_cast<std::size_t>(r.snapshot_events) <= n && s->restore_snapshot_locked(r.snapshot) &&
         s->seq_ == r.snapshot_events) {
       i = static_cast<std::size_t>(r.snapshot_events);
       s->timeline_.assign(r.events.begin(), r.events.begin() + static_cast<std::ptrdiff_t>(std::min(i, kMaxTimelineEvents)));
       s->timeline_full_ = i > kMaxTimelineEvents;
       s->snapshot_seq_ = s->seq_;
+      s->snapshot_position_ = s->position_locked();
     } else {
+      lock.unlock();
+      s = fresh();
       problems.push_back("its snapshot is damaged or of another build: replayed from its start");
     }
   }
+  std::lock_guard lock(s->m_);
+  s->restoring_ = true;
   // Its changes since, each at its sample, stepping between them; then on to
   // the position of its last checkpoint if no change came after that.
   const long long target_k = r.position_events == static_cast<long long>(n) ? r.position_k : -1;
@@ -328,7 +339,6 @@ void Session::step_locked() {
   const Simulation* cmp = state_.run->comparison();
   const bool cmp_was_running = cmp != nullptr && cmp->status() == RunStatus::kRunning;
   state_.run->step();
-  ++steps_;
   if (state_.run->main().status() == RunStatus::kDiverged) {
     status_ = SessionStatus::kDiverged;
     return;

@@ -158,9 +158,11 @@ class Session {
   // every session is restored: the outage and the restore are a pause).
   void pace_from(Clock::time_point now);
 
-  // The position, and a snapshot when `snapshot_after` samples were stepped
-  // or changes made since the last one (any change at all when `force`):
-  // nullopt when nothing moved since the last checkpoint.
+  // The position, and a snapshot when its stream position moved
+  // `snapshot_after` samples on (a reset counts one) or 32 changes were made
+  // since the last one (any change at all when `force`): nullopt when nothing
+  // moved since the last checkpoint, or the session is not kept (no sink);
+  // `lost` once when a script's change could not be kept.
   std::optional<SessionCheckpoint> checkpoint(long long snapshot_after, bool force);
   // The session as the journal first keeps it (creation).
   SessionRecord record() const;
@@ -253,6 +255,8 @@ class Session {
   template <class Archive>
   void fields_locked(Archive& ar);  // the session's own state beyond the loops, for a snapshot
   std::vector<std::uint8_t> snapshot_locked() const;
+  // The newest sample's stream position (stream_batch): one more a step, and one more a reset.
+  long long position_locked() const { return stream_base_ + state_.run->main().sample().k; }
   bool restore_snapshot_locked(const std::vector<std::uint8_t>& bytes);
   // Applies the script's events due at the current sample; false if one paused the run.
   bool play_script_locked(Clock::time_point now);
@@ -289,12 +293,12 @@ class Session {
   // session stood at its last checkpoint and snapshot.
   EventSink sink_;
   bool restoring_ = false;  // replaying its own record: nothing to keep again
-  bool lost_ = false;
+  bool lost_ = false;          // a script's change was not kept: the next checkpoint says so, once
   long long seq_ = 0;          // changes made (the next one's sequence number)
   long long stream_base_ = 0;  // stream position of this run's sample 0
-  long long steps_ = 0;        // samples stepped, ever
-  long long checkpoint_seq_ = -1, checkpoint_steps_ = -1;
-  long long snapshot_seq_ = -1, snapshot_steps_ = 0;
+  // Changes made and stream position (position_locked) at the last checkpoint and snapshot.
+  long long checkpoint_seq_ = -1, checkpoint_position_ = -1;
+  long long snapshot_seq_ = -1, snapshot_position_ = 0;
 };
 
 }  // namespace usv::server
