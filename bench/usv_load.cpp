@@ -491,8 +491,7 @@ bool check_restore(int port, const std::vector<std::unique_ptr<Client>>& clients
   std::vector<Experiment> experiments(clients.size());
   for (std::size_t i = 0; i < clients.size(); ++i) {
     auto r = c.Get("/api/sessions/" + clients[i]->session.id + "/experiment");
-    io::ParsedJson j = r && r->status == 200 ? io::parse_json_object(r->body) : io::ParsedJson{};
-    if (!r || r->status != 200 || !j.error.empty() || !io::experiment_from_json(j.value, experiments[i]).empty()) continue;
+    if (!r || r->status != 200 || io::experiment_from_text(r->body, experiments[i])) continue;
     fetched[i] = 1;
     for (const ExperimentEvent& e : experiments[i].events) {
       for (const ParamValue& v : e.params) {

@@ -154,4 +154,12 @@ std::vector<ParamError> experiment_from_json(const json& j, Experiment& out) {
   return {};
 }
 
+std::optional<std::string> experiment_from_text(std::string_view text, Experiment& out) {
+  ParsedJson parsed = parse_json_object(text);
+  if (!parsed.error.empty()) return parsed.error;
+  std::vector<ParamError> errors = experiment_from_json(parsed.value, out);
+  if (!errors.empty()) return errors.front().message;
+  return std::nullopt;
+}
+
 }  // namespace usv::io

@@ -5,6 +5,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sim/experiment.hpp"
@@ -24,5 +25,8 @@ std::optional<std::string> event_from_json(const nlohmann::json& j, ExperimentEv
 // an unknown version or format, a bad value or an event out of order is an
 // error naming it, and `out` is then unchanged.
 std::vector<ParamError> experiment_from_json(const nlohmann::json& j, Experiment& out);
+// The same from a document's text (a lesson file, a journal's record): the
+// first problem, its JSON's or its content's, or nullopt with `out` set.
+std::optional<std::string> experiment_from_text(std::string_view text, Experiment& out);
 
 }  // namespace usv::io

@@ -99,11 +99,8 @@ void Service::restore_sessions(Clock::time_point now) {
     r.token_hash = j.token_hash;
     r.label = j.label;
     r.created = std::chrono::system_clock::time_point(std::chrono::milliseconds(j.created_ms));
-    io::ParsedJson start = io::parse_json_object(j.start);
-    std::vector<ParamError> errors;
-    if (start.error.empty()) errors = io::experiment_from_json(start.value, r.start);
-    if (!start.error.empty() || !errors.empty()) {
-      note("its start is unreadable (" + (start.error.empty() ? errors.front().message : start.error) + "): not restored");
+    if (auto why = io::experiment_from_text(j.start, r.start)) {
+      note("its start is unreadable (" + *why + "): not restored");
       journal_->remove_session(j.id);
       continue;
     }
@@ -315,9 +312,8 @@ std::vector<std::pair<std::string, Experiment>> Service::lessons() const {
     if (entry.path().extension() != ".json") continue;
     std::ifstream in(entry.path());
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    io::ParsedJson parsed = io::parse_json_object(text);
     Experiment x;
-    if (!parsed.error.empty() || !io::experiment_from_json(parsed.value, x).empty()) continue;  // tests check every lesson loads
+    if (io::experiment_from_text(text, x)) continue;  // tests check every lesson loads
     out.emplace_back(entry.path().stem().string(), std::move(x));
   }
   std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });

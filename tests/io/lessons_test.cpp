@@ -120,5 +120,20 @@ TEST(LessonsTest, ADisturbanceToReject) {
   EXPECT_LT(w[2].max_abs_error, 0.02);
 }
 
+// An experiment from a document's text: its JSON's problem or its content's,
+// and `out` left as it was on either.
+TEST(LessonsTest, AnExperimentFromTextSaysTheFirstProblem) {
+  Experiment x;
+  x.title = "before";
+  EXPECT_NE(io::experiment_from_text("{\"version\": 1,", x), std::nullopt);
+  const auto bad = io::experiment_from_text(R"({"version": 1, "params": {"chi": -1}})", x);
+  ASSERT_TRUE(bad.has_value());
+  EXPECT_NE(bad->find("chi"), std::string::npos) << *bad;
+  EXPECT_EQ(x.title, "before");
+  EXPECT_EQ(io::experiment_from_text(R"({"version": 1, "title": "t", "params": {"chi": 0.01}})", x), std::nullopt);
+  EXPECT_EQ(x.title, "t");
+  EXPECT_EQ(x.params.chi, 0.01);
+}
+
 }  // namespace
 }  // namespace usv
