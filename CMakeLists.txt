@@ -30,6 +30,7 @@ find_package(PNG REQUIRED)
 # The journal (server/journal.hpp): Debian's SQLite, and OpenSSL's SHA-256 for the tokens it keeps.
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 pkg_check_modules(LIBCRYPTO REQUIRED IMPORTED_TARGET libcrypto)
+pkg_check_modules(LIBARCHIVE REQUIRED IMPORTED_TARGET libarchive)
 # The tests and benchmarks only: GoogleTest, Google Benchmark, cpp-httplib
 # (the tests' HTTP client), libcurl (usv-load's streaming clients).
 # ./scripts/demo builds the server without them.

@@ -55,6 +55,15 @@ const ServerFlag kServerFlags[] = {
     {{"state-max-mb", "N", "the journal's bound in MiB: beyond it, changes are refused (503) and the runs go on"}, 1, 1048576,
      [](ServerOptions& o, long long n) { o.state_max_bytes = n << 20; },
      [](const ServerOptions& o) -> long long { return o.state_max_bytes >> 20; }},
+    {{"max-classes", "N", "classes at once"}, 1, 1000,
+     [](ServerOptions& o, long long n) { o.classes.max_classes = static_cast<std::size_t>(n); },
+     [](const ServerOptions& o) { return static_cast<long long>(o.classes.max_classes); }},
+    {{"join-burst", "N", "join attempts one client may make at once (a wrong code counts 10)"}, 1, 1000000,
+     [](ServerOptions& o, long long n) { o.classes.join_burst = static_cast<double>(n); },
+     [](const ServerOptions& o) { return static_cast<long long>(o.classes.join_burst); }},
+    {{"join-rate", "N", "join attempts a second one client may make after its burst"}, 1, 1000000,
+     [](ServerOptions& o, long long n) { o.classes.join_per_s = static_cast<double>(n); },
+     [](const ServerOptions& o) { return static_cast<long long>(o.classes.join_per_s); }},
 };
 
 // The state directory when --state-dir is not given: systemd's
@@ -98,7 +107,8 @@ const std::vector<cli::Flag>& flags() {
 void print_help() {
   std::cout << "usage: usv-server [--host 127.0.0.1] [--port 8080] [--web DIR] [--lessons DIR] [--max-sessions N]\n"
                "                  [--max-streams N] [--idle-timeout S] [--server-id N] [--proxy ADDR] [--renderer osmesa|egl]\n"
-               "                  [--state-dir DIR|none] [--state-max-mb N]\n"
+               "                  [--state-dir DIR|none] [--state-max-mb N] [--max-classes N] [--join-burst N]\n"
+               "                  [--join-rate N]\n"
                "                  [--<key> <value> ...] [--config FILE.json]\n\n"
                "Serves the dashboard and the API under /api; runs until SIGINT/SIGTERM.\n"
             << cli::flags_help(flags())
@@ -205,7 +215,8 @@ int main(int argc, char** argv) {
     std::cout << "usv-server: no state directory: the sessions end with the server" << std::endl;
   } else {
     std::cout << "usv-server: journal in " << options.state_dir << ": restored " << service.restored().sessions
-              << " sessions in " << static_cast<long long>(service.restored().seconds * 1000 + 0.5) << " ms" << std::endl;
+              << " sessions and "
+              << service.restored().classes << " classes in " << static_cast<long long>(service.restored().seconds * 1000 + 0.5) << " ms" << std::endl;
   }
   std::thread waiter([&] {
     int sig = 0;

@@ -7,7 +7,7 @@ repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
 # Debian packages the server and the dashboard need (./scripts/demo).
 # OSMesa where the release still has it (Mesa 25.1 removed it); EGL always.
-apt_build=(g++ make cmake pkg-config libeigen3-dev nlohmann-json3-dev libpng-dev libegl-dev libegl-mesa0 libsqlite3-dev libssl-dev)
+apt_build=(g++ make cmake pkg-config libeigen3-dev nlohmann-json3-dev libpng-dev libegl-dev libegl-mesa0 libsqlite3-dev libssl-dev libarchive-dev)
 # What the whole test suite needs beyond that (./scripts/test): the test and
 # benchmark libraries, cpp-httplib (the tests' HTTP client), libcurl
 # (usv-load), and curl (tests/deploy/nginx_test.sh).

@@ -24,7 +24,9 @@ constexpr const char* kSchema =
     " created_ms INTEGER NOT NULL, start TEXT NOT NULL, pos_events INTEGER NOT NULL DEFAULT 0,"
     " pos_k INTEGER NOT NULL DEFAULT 0, snap_events INTEGER NOT NULL DEFAULT 0, snapshot BLOB);"
     "CREATE TABLE IF NOT EXISTS events(session TEXT NOT NULL, seq INTEGER NOT NULL, script_next INTEGER NOT NULL,"
-    " body TEXT NOT NULL, PRIMARY KEY(session, seq)) WITHOUT ROWID;";
+    " body TEXT NOT NULL, PRIMARY KEY(session, seq)) WITHOUT ROWID;"
+    "CREATE TABLE IF NOT EXISTS classes(class TEXT NOT NULL, seq INTEGER NOT NULL, body TEXT NOT NULL,"
+    " PRIMARY KEY(class, seq)) WITHOUT ROWID;";
 
 // A statement's single text answer (PRAGMA quick_check, journal_mode), or
 // the error it met.
@@ -143,6 +145,8 @@ std::unique_ptr<Journal> Journal::open(const JournalOptions& options, std::strin
       {&j->update_position_, "UPDATE sessions SET pos_events = ?, pos_k = ? WHERE id = ?"},
       {&j->update_snapshot_, "UPDATE sessions SET snapshot = ?, snap_events = ? WHERE id = ?"},
       {&j->drop_events_, "DELETE FROM events WHERE session = ? AND seq >= ?"},
+      {&j->put_class_, "INSERT OR REPLACE INTO classes(class, seq, body) VALUES(?, ?, ?)"},
+      {&j->delete_class_, "DELETE FROM classes WHERE class = ?"},
   };
   for (const Prepared& p : statements) {
     if (sqlite3_prepare_v2(db, p.sql, -1, p.st, nullptr) != SQLITE_OK) {
@@ -158,7 +162,8 @@ Journal::Journal(std::string dir, sqlite3* db, int lock_fd, std::int64_t max_byt
 
 Journal::~Journal() {
   for (sqlite3_stmt* st :
-       {insert_session_, insert_event_, delete_session_, delete_events_, update_position_, update_snapshot_, drop_events_}) {
+       {insert_session_, insert_event_, delete_session_, delete_events_, update_position_, update_snapshot_, drop_events_,
+        put_class_, delete_class_}) {
     sqlite3_finalize(st);
   }
   sqlite3_close(db_);
@@ -313,6 +318,36 @@ std::vector<JournaledSession> Journal::load() {
   sessions_ = static_cast<long long>(out.size());
   events_ = 0;
   for (const JournaledSession& s : out) events_ += static_cast<long long>(s.events.size());
+  return out;
+}
+
+std::optional<std::string> Journal::put_class(const std::string& id, long long seq, const std::string& body) {
+  std::lock_guard lock(m_);
+  bind_text(put_class_, 1, id);
+  sqlite3_bind_int64(put_class_, 2, seq);
+  bind_text(put_class_, 3, body);
+  if (!run(put_class_)) return fail("the journal could not keep the class");
+  return std::nullopt;
+}
+
+std::optional<std::string> Journal::remove_class(const std::string& id) {
+  std::lock_guard lock(m_);
+  bind_text(delete_class_, 1, id);
+  if (!run(delete_class_)) return fail("the journal could not forget a class");
+  return std::nullopt;
+}
+
+std::vector<JournaledClass> Journal::load_classes() {
+  std::lock_guard lock(m_);
+  std::vector<JournaledClass> out;
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(db_, "SELECT class, seq, body FROM classes ORDER BY class, seq", -1, &st, nullptr);
+  while (sqlite3_step(st) == SQLITE_ROW) {
+    const std::string id = column_text(st, 0);
+    if (out.empty() || out.back().id != id) out.push_back({.id = id, .records = {}});
+    out.back().records.emplace_back(sqlite3_column_int64(st, 1), column_text(st, 2));
+  }
+  sqlite3_finalize(st);
   return out;
 }
 

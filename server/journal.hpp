@@ -45,6 +45,13 @@ struct JournaledSession {
   std::vector<std::string> problems;   // what was broken in its records (the events after a bad one are dropped)
 };
 
+// A class as the journal has it: its records by sequence number (0: the
+// class itself, rewritten at each change; 1, 2, ...: its students).
+struct JournaledClass {
+  std::string id;
+  std::vector<std::pair<long long, std::string>> records;
+};
+
 // What a checkpoint writes of one session: its position, and perhaps a snapshot.
 struct Checkpoint {
   std::string id;
@@ -80,6 +87,12 @@ class Journal {
   std::optional<std::string> drop_events(const std::string& id, long long seq);
   std::optional<std::string> checkpoint(const std::vector<Checkpoint>& points);
 
+  // A class's record `seq` (replacing an older one of that number), and the
+  // class with all its records gone.
+  std::optional<std::string> put_class(const std::string& id, long long seq, const std::string& body);
+  std::optional<std::string> remove_class(const std::string& id);
+  std::vector<JournaledClass> load_classes();  // by id, each record in order
+
   // Every session, oldest first, with its events.
   std::vector<JournaledSession> load();
   JournalStats stats();
@@ -101,6 +114,8 @@ class Journal {
   sqlite3_stmt* update_position_ = nullptr;
   sqlite3_stmt* update_snapshot_ = nullptr;
   sqlite3_stmt* drop_events_ = nullptr;
+  sqlite3_stmt* put_class_ = nullptr;
+  sqlite3_stmt* delete_class_ = nullptr;
   std::string last_error_;
   long long sessions_ = 0, events_ = 0;  // rows, counted as they come and go
 };

@@ -1,5 +1,7 @@
 #include "server/requests.hpp"
 
+#include <cctype>
+#include <cmath>
 #include <span>
 #include <string_view>
 
@@ -106,6 +108,126 @@ Outcome<NoteRequest> parse_note(const json& body) {
     }
   }
   if (r.title.empty()) return Error::invalid("A note needs a title.", "title");
+  return r;
+}
+
+namespace {
+
+// A string of 1 to `most` bytes (0 to `most` when `may_be_empty`), with no
+// control characters: a title or a name shown as text on other screens.
+std::optional<Error> plain_text(const json& v, const std::string& key, std::size_t most, bool may_be_empty, std::string& out) {
+  const std::string what = key + " must be a string of " + (may_be_empty ? "0" : "1") + " to " + std::to_string(most) +
+                           " bytes without control characters.";
+  if (!v.is_string()) return Error::invalid(what, key);
+  const std::string& s = v.get_ref<const std::string&>();
+  if (s.size() > most || (s.empty() && !may_be_empty)) return Error::invalid(what, key);
+  for (const unsigned char c : s) {
+    if (c < 0x20 || c == 0x7f) return Error::invalid(what, key);
+  }
+  out = s;
+  return std::nullopt;
+}
+
+}  // namespace
+
+Outcome<Challenge> parse_challenge(const json& body) {
+  Challenge c;
+  for (const auto& [key, value] : body.items()) {
+    if (key == "title") {
+      if (auto e = plain_text(value, key, kMaxClassTitle, true, c.title)) return *e;
+    } else if (key == "goals") {
+      if (!value.is_array() || value.empty() || value.size() > kMaxGoals) {
+        return Error::invalid("goals must be a list of 1 to " + std::to_string(kMaxGoals) + " goals.", key);
+      }
+      for (const json& g : value) {
+        static const std::string kGoal =
+            "A goal is {\"metric\": a metric's name, \"below\": a number} or {\"metric\": ..., \"above\": a number}.";
+        if (!g.is_object() || g.size() != 2 || !g.contains("metric") || !g["metric"].is_string() ||
+            (g.contains("below") == g.contains("above"))) {
+          return Error::invalid(kGoal, "goals");
+        }
+        ChallengeGoal goal;
+        goal.metric = g["metric"].get<std::string>();
+        goal.below = g.contains("below");
+        const json& v = g[goal.below ? "below" : "above"];
+        if (!v.is_number() || !std::isfinite(v.get<double>())) return Error::invalid(kGoal, "goals");
+        goal.value = v.get<double>();
+        if (!metric_value(goal.metric, Metrics{})) {
+          return Error::invalid("'" + goal.metric + "' is not a metric of the metric table (GET /api/schema, \"metrics\").",
+                                "goals");
+        }
+        c.goals.push_back(std::move(goal));
+      }
+    } else {
+      return Error::invalid("'" + key + "' is not a challenge field (title, goals).", key);
+    }
+  }
+  if (c.goals.empty()) return Error::invalid("A challenge needs its goals.", "goals");
+  return c;
+}
+
+Outcome<NewClassRequest> parse_new_class(const json& body, const Params& defaults) {
+  NewClassRequest r;
+  r.setup.params = defaults;
+  int sources = 0;
+  for (const auto& [key, value] : body.items()) {
+    if (key == "title") {
+      if (auto e = plain_text(value, key, kMaxClassTitle, false, r.title)) return *e;
+    } else if (key == "mode") {
+      if (value == "free") r.mode = ClassMode::kFree;
+      else if (value == "follow") r.mode = ClassMode::kFollow;
+      else return Error::invalid("mode must be \"free\" (students change their own runs) or \"follow\" (only the teacher does).", key);
+    } else if (key == "study") {
+      if (!value.is_string() || !find_param(value.get<std::string>())) {
+        return Error::invalid("study must be the key of a parameter (GET /api/schema).", key);
+      }
+      r.study = value.get<std::string>();
+    } else if (key == "challenge") {
+      if (value.is_null()) continue;
+      if (!value.is_object()) return Error::invalid("challenge must be an object (title, goals) or null.", key);
+      auto c = parse_challenge(value);
+      if (!c) return c.error();
+      r.challenge = std::move(*c);
+    } else if (key == "lesson") {
+      ++sources;
+      if (!value.is_string() || value.get_ref<const std::string&>().empty()) return Error::invalid("lesson must be a lesson's id.", key);
+      r.lesson = value.get<std::string>();
+    } else if (key == "experiment") {
+      ++sources;
+      if (auto e = parameter_error(io::experiment_from_json(value, r.setup))) return *e;
+    } else if (key == "params") {
+      ++sources;
+      if (!value.is_object()) return Error::invalid("params must be an object of parameter keys (and compare).", key);
+      static constexpr std::string_view kExtra[] = {"compare"};
+      if (auto e = request_params(value, kExtra, defaults, r.setup.params, r.setup.compare)) return *e;
+    } else {
+      return Error::invalid("'" + key + "' is not a class field (title, mode, study, challenge, and one of params, lesson, experiment).", key);
+    }
+  }
+  if (r.title.empty()) return Error::invalid("A class needs a title.", "title");
+  if (sources > 1) return Error::invalid("Start a class from one of params, lesson and experiment, not several.");
+  return r;
+}
+
+Outcome<JoinRequest> parse_join(const json& body) {
+  JoinRequest r;
+  for (const auto& [key, value] : body.items()) {
+    if (key == "code") {
+      if (!value.is_string() || value.get_ref<const std::string&>().size() > 32) return Error::invalid("code must be the class's join code.", key);
+      for (const char c : value.get<std::string>()) {
+        if (c == ' ' || c == '-') continue;
+        r.code += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      }
+    } else if (key == "name") {
+      std::string name;
+      if (auto e = plain_text(value, key, kMaxStudentName, true, name)) return *e;
+      const auto first = name.find_first_not_of(' ');
+      r.name = first == std::string::npos ? "" : name.substr(first, name.find_last_not_of(' ') - first + 1);
+    } else {
+      return Error::invalid("'" + key + "' is not a join field (code, name).", key);
+    }
+  }
+  if (r.code.empty()) return Error::invalid("Type the class's join code.", "code");
   return r;
 }
 

@@ -33,6 +33,16 @@ Outcome<Overrides> parse_comparison(const nlohmann::json& body, bool empty);
 ParamsEdit params_edit(nlohmann::json body);
 OverridesEdit overrides_edit(nlohmann::json body);
 
+// POST /api/classes: a class from the live setup (params, with compare
+// inside), a lesson or an experiment; PUT .../challenge; POST /api/join.
+// The lesson is looked up by the service.
+struct NewClassRequest : NewClass {
+  std::string lesson;
+};
+Outcome<NewClassRequest> parse_new_class(const nlohmann::json& body, const Params& defaults);
+Outcome<Challenge> parse_challenge(const nlohmann::json& body);
+Outcome<JoinRequest> parse_join(const nlohmann::json& body);
+
 // POST /api/runs and POST /api/sweeps, within the options' limits.
 Outcome<RunRequest> parse_run(const nlohmann::json& body, const ServiceOptions& options);
 Outcome<SweepRequest> parse_sweep(const nlohmann::json& body, const ServiceOptions& options);

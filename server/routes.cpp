@@ -10,6 +10,7 @@
 #include "io/experiment.hpp"
 #include "io/io.hpp"
 #include "server/requests.hpp"
+#include "server/route_util.hpp"
 #include "server/static_files.hpp"
 #include "server/stream_limits.hpp"
 #include "server/views.hpp"
@@ -21,58 +22,6 @@ using http::Request;
 using http::Response;
 
 constexpr auto kSweepEventPeriod = std::chrono::milliseconds(100);  // a sweep's progress: an event at most this often
-
-int status_of(ErrorKind kind) {
-  switch (kind) {
-    case ErrorKind::kInvalid: return 400;
-    case ErrorKind::kNotFound: return 404;
-    case ErrorKind::kUnauthorized: return 401;
-    case ErrorKind::kForbidden: return 403;
-    case ErrorKind::kConflict: return 409;
-    case ErrorKind::kBusy: return 503;
-    case ErrorKind::kClientLimit: return 429;
-    case ErrorKind::kTooLarge: return 413;
-  }
-  return 500;
-}
-
-void send_json(Response& res, int status, const json& body) {
-  res.status = status;
-  res.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
-}
-
-// The service's reasons say what is wrong in its own terms; how to say it
-// in HTTP (the header a token goes in) is added here, the one layer that
-// knows HTTP.
-void send_error(Response& res, const Error& e) {
-  if (!e.params.empty()) return send_json(res, status_of(e.kind), io::errors_to_json(e.params));
-  json body = {{"error", e.kind == ErrorKind::kUnauthorized ? e.message + " Send it as 'Authorization: Bearer <token>'."
-                                                             : e.message}};
-  if (!e.key.empty()) body["key"] = e.key;
-  send_json(res, status_of(e.kind), body);
-}
-
-// Renders a result with `status` by `render`, or the error.
-template <class T, class Render>
-void answer(Response& res, const Outcome<T>& outcome, int status, Render render) {
-  if (!outcome) return send_error(res, outcome.error());
-  send_json(res, status, render(outcome.value()));
-}
-
-// The route's body as a JSON object, then `then` with it; or the parse error.
-template <class Then>
-void with_body(const Request& req, Response& res, bool allow_empty, Then then) {
-  auto body = parse_body(req.body, allow_empty);
-  if (!body) return send_error(res, body.error());
-  then(*body);
-}
-
-// The token of "Authorization: Bearer <token>"; empty when there is none.
-std::string bearer(const Request& req) {
-  static constexpr std::string_view kBearer = "Bearer ";
-  const std::string auth = req.get_header_value("Authorization");
-  return auth.rfind(kBearer, 0) == 0 ? auth.substr(kBearer.size()) : "";
-}
 
 // A whole-number query parameter in [lo, hi], or `fallback` when absent.
 Outcome<int> query_int(const Request& req, const char* name, int lo, int hi, int fallback) {
@@ -139,24 +88,11 @@ class Routes {
     if (!a) return send_error(res, a.error());
     then(*a);
   }
-  // Who asked: the peer, or behind the configured proxy the last address
-  // of X-Forwarded-For (the one the proxy itself saw), so that per-client
-  // limits count the class's devices, not the proxy.
-  std::string client_of(const Request& req) const;
+  std::string client_of(const Request& req) const { return client_address(req, c_.proxy); }
 
   http::Transport& http_;
   RouteContext c_;
 };
-
-std::string Routes::client_of(const Request& req) const {
-  if (c_.proxy.empty() || req.remote_addr != c_.proxy) return req.remote_addr;
-  const std::string fwd = req.get_header_value("X-Forwarded-For");
-  const auto comma = fwd.rfind(',');
-  std::string last = comma == std::string::npos ? fwd : fwd.substr(comma + 1);
-  last.erase(0, last.find_first_not_of(' '));
-  last.erase(last.find_last_not_of(' ') + 1);
-  return last.empty() ? req.remote_addr : last;
-}
 
 namespace {
 
@@ -405,6 +341,7 @@ std::shared_ptr<const void> add_routes(http::Transport& http, const RouteContext
   routes->comparison();
   routes->batch();
   routes->streams();
+  add_class_routes(http, context);
   if (!context.web_dir.empty()) routes->files();
   return routes;
 }

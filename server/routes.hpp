@@ -17,6 +17,9 @@ struct RouteContext {
   std::string web_dir;               // the dashboard's files; empty: none served
 };
 
+// The classes' routes (server/class_routes.cpp), registered by add_routes.
+void add_class_routes(http::Transport& http, const RouteContext& context);
+
 // Registers every route on `http`. What it returns holds what the routes
 // refer to: keep it until the transport has stopped.
 std::shared_ptr<const void> add_routes(http::Transport& http, const RouteContext& context);

@@ -53,10 +53,16 @@ Service::Service(ServiceOptions options)
       batch_(options_.batch) {
   if (!options_.state_dir.empty()) {
     open_journal();
-    if (!journal_) return;  // journal_error() says why; the server does not start
+    if (!journal_) {  // journal_error() says why; the server does not start
+      classes_ = std::make_unique<Classes>(*this, nullptr, options_.classes);
+      return;
+    }
     restore_sessions(Clock::now());
+    classes_ = std::make_unique<Classes>(*this, journal_.get(), options_.classes);
+    restored_.classes = classes_->restore(restored_.notes);
     if (options_.checkpoint_every.count() > 0) checkpointer_ = std::thread([this] { checkpoint_loop(); });
   }
+  if (!classes_) classes_ = std::make_unique<Classes>(*this, journal_.get(), options_.classes);
   if (options_.pace) pacer_.emplace(manager_);
 }
 

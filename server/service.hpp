@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "server/batch.hpp"
+#include "server/classes.hpp"
 #include "server/journal.hpp"
 #include "server/outcome.hpp"
 #include "server/pacer.hpp"
@@ -64,11 +65,12 @@ struct ServiceOptions {
   std::int64_t state_max_bytes = 256ll << 20;
   std::chrono::milliseconds checkpoint_every{500};
   long long snapshot_after = 5000;
+  ClassOptions classes;  // classes and their joins (server/classes.hpp)
 };
 
 // What a start on a state directory restored.
 struct RestoreReport {
-  std::size_t sessions = 0;
+  std::size_t sessions = 0, classes = 0;
   double seconds = 0;
   std::vector<std::string> notes;  // what was skipped or dropped, and why
 };
@@ -141,6 +143,7 @@ class Authorized {
 
  private:
   friend class Service;
+  friend class Classes;  // a class's teacher token authorizes its students' sessions
   explicit Authorized(std::shared_ptr<Session> s) : session_(std::move(s)) {}
   std::shared_ptr<Session> session_;
 };
@@ -202,6 +205,7 @@ class Service {
   Outcome<StreamPlace> open_sweep_stream(const std::string& id);
 
   SessionManager& manager() { return manager_; }
+  Classes& classes() { return *classes_; }
   BatchRunner& batch() { return batch_; }
 
  private:
@@ -225,6 +229,7 @@ class Service {
   std::condition_variable checkpoint_cv_;
   bool stopping_ = false;
   std::thread checkpointer_;
+  std::unique_ptr<Classes> classes_;
 };
 
 // The id prefix of a server's sessions and sweeps: its server id as two hex

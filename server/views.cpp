@@ -1,10 +1,14 @@
 #include "server/views.hpp"
 
+#include <cctype>
+
+#include "io/experiment.hpp"
 #include "io/io.hpp"
 #include "io/trajectory.hpp"
 #include "render/scene.hpp"
 #include "scene/scene_builder.hpp"
 #include "server/stream_limits.hpp"
+#include "sim/metric_table.hpp"
 
 namespace usv::server {
 namespace {
@@ -193,6 +197,142 @@ const std::string& StreamEventWriter::write(const std::string& id, const std::st
 json sweep_json(const SweepJobView& v) {
   return {{"id", v.id},         {"status", job_status_name(v.status)}, {"total", v.total}, {"done", v.done},
           {"columns", v.columns}, {"axes", v.axes},                     {"rows_from", v.rows_from}, {"rows", v.rows}};
+}
+
+json challenge_to_json(const Challenge& c) {
+  json goals = json::array();
+  for (const ChallengeGoal& g : c.goals) goals.push_back({{"metric", g.metric}, {g.below ? "below" : "above", g.value}});
+  return {{"title", c.title}, {"goals", goals}};
+}
+
+namespace {
+
+// The tile's figures: the studied key's value, the tracking error and the
+// three channels' bits a second (fixed code), NaN as null.
+json tile_json(const StudentTile& t) {
+  json j = {{"id", t.id}, {"name", t.name}, {"session", t.session}, {"present", t.present}};
+  if (!t.present) return j;
+  j["status"] = status_name(t.status);
+  j["t"] = t.t;
+  j["value"] = t.value;
+  for (const char* m : {"rms_heading_error", "max_abs_heading_error", "bits_per_s_fixed"}) j[m] = *metric_value(m, t.metrics);
+  j["settled"] = t.metrics.error_samples > 0;
+  j["psi"] = t.psi;
+  j["psi_d"] = t.psi_d;
+  j["rudder"] = t.rudder;
+  j["met"] = t.met;
+  return j;
+}
+
+}  // namespace
+
+json student_class_json(const ClassView& v) {
+  return {{"id", v.id}, {"title", v.title}, {"study", v.study}, {"mode", class_mode_name(v.mode)},
+          {"challenge", v.challenge ? challenge_to_json(*v.challenge) : json(nullptr)}};
+}
+
+json class_json(const ClassView& v, bool with_students) {
+  json j = student_class_json(v);
+  j["code"] = v.code;
+  j["params"] = io::params_to_json(v.setup.params);
+  j["spotlight"] = v.spotlight.empty() ? json(nullptr) : json(v.spotlight);
+  if (with_students) {
+    json tiles = json::array();
+    for (const StudentTile& t : v.students) tiles.push_back(tile_json(t));
+    j["students"] = std::move(tiles);
+  }
+  j["size"] = v.students.size();
+  return j;
+}
+
+namespace {
+
+// A CSV field: quoted when it must be, and a text a spreadsheet would take
+// for a formula (=, +, -, @) led by an apostrophe.
+std::string csv_field(const std::string& s) {
+  std::string v;
+  if (!s.empty() && std::string_view("=+-@").find(s.front()) != std::string_view::npos) v += '\'';
+  v += s;
+  if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
+  std::string q(1, '"');
+  for (const char c : v) {
+    q += c;
+    if (c == '"') q += c;
+  }
+  q += '"';
+  return q;
+}
+
+}  // namespace
+
+std::string class_results_csv(const ClassView& v) {
+  // The setting's columns: the studied key, then every key a run differs from the setup in.
+  std::vector<const ParamSpec*> keys;
+  if (const ParamSpec* s = find_param(v.study)) keys.push_back(s);
+  for (const ParamSpec& spec : param_table()) {
+    if (&spec == keys.front()) continue;
+    for (const StudentTile& t : v.students) {
+      if (t.present && spec.get(t.requested) != spec.get(v.setup.params)) {
+        keys.push_back(&spec);
+        break;
+      }
+    }
+  }
+  std::vector<std::pair<std::string, std::size_t>> metrics;  // name (a per-channel one with its suffix)
+  for (const MetricColumn& c : kMetricColumns) {
+    if (!c.in_sweep || c.source != MetricSource::kMetrics) continue;
+    if (!c.per_channel) metrics.emplace_back(std::string(c.name), 0);
+    else for (const MetricChannel& ch : kMetricChannels) metrics.emplace_back(std::string(c.name) + "_" + std::string(ch.suffix), 0);
+  }
+  std::string out = "student,name,present,status,t";
+  for (const ParamSpec* k : keys) out.append(",").append(k->key);
+  for (const auto& m : metrics) out.append(",").append(m.first);
+  out += ",met\n";
+  for (const StudentTile& t : v.students) {
+    out += csv_field(t.id) + "," + csv_field(t.name) + "," + (t.present ? "true" : "false") + ",";
+    if (t.present) out += std::string(status_name(t.status)) + "," + format_number(t.t);
+    else out += ",";
+    for (const ParamSpec* k : keys) {
+      out += ',';
+      if (t.present) out += format_number(k->get(t.requested));
+    }
+    for (const auto& m : metrics) {
+      out += ',';
+      if (t.present) out += format_number(*metric_value(m.first, t.metrics));
+    }
+    out += std::string(",") + (t.present && t.met ? "true" : "false") + "\n";
+  }
+  return out;
+}
+
+namespace {
+
+// A file name's part made of a student's name: letters, digits, '-' and '_' only.
+std::string file_part(const std::string& name) {
+  std::string out;
+  for (const unsigned char c : name) {
+    if (std::isalnum(c) || c == '-' || c == '_') out += static_cast<char>(c);
+    else if (!out.empty() && out.back() != '-') out += '-';
+    if (out.size() >= 32) break;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<ArchiveFile> class_archive_files(const std::vector<Classes::StudentExperiment>& xs) {
+  std::vector<ArchiveFile> files(1);
+  json index = json::array();
+  for (const auto& x : xs) {
+    const std::string part = file_part(x.name);
+    std::string name = x.student;
+    if (!part.empty()) name.append("-").append(part);
+    name += ".json";
+    index.push_back({{"student", x.student}, {"name", x.name}, {"file", name}});
+    files.push_back({name, io::experiment_to_json(x.experiment).dump(1) + "\n"});
+  }
+  files[0] = {"students.json", index.dump(1) + "\n"};
+  return files;
 }
 
 json schema_json(const Params& defaults, const BatchOptions& batch_limits) {

@@ -5,7 +5,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "server/archive.hpp"
 #include "server/batch.hpp"
+#include "server/classes.hpp"
 #include "server/session.hpp"
 
 namespace usv::server {
@@ -44,6 +46,20 @@ json sweep_json(const SweepJobView& v);
 // sample columns, the time-scale range, the stream caps, the comparison's
 // columns, the paper's setting and the batch limits, and what the ship
 // picture needs (its shapes, the default rudder range, the trail).
+// Classes (server/classes.hpp): a challenge; the teacher's view of a class
+// (`with_students`: every tile); what a student's page shows of its class.
+json challenge_to_json(const Challenge& c);
+json class_json(const ClassView& v, bool with_students);
+json student_class_json(const ClassView& v);
+// The class's results, a row a student: who, the setting (the studied key and
+// every key some student's run differs from the class's setup in) and the
+// metrics; names quoted so that a spreadsheet reads them as text.
+std::string class_results_csv(const ClassView& v);
+// Every student's experiment as a file of the class's archive (s1-Ada.json:
+// the id, then the name's letters and digits), with students.json, the
+// index of who is in which file, first.
+std::vector<ArchiveFile> class_archive_files(const std::vector<Classes::StudentExperiment>& xs);
+
 json schema_json(const Params& defaults, const BatchOptions& batch_limits = {});
 
 }  // namespace usv::server

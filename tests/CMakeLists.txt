@@ -29,8 +29,9 @@ add_test(NAME cli.journal_full_disk COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/jou
 set_tests_properties(cli.usv_sim cli.usv_server_flags cli.paper_outputs cli.journal_full_disk PROPERTIES LABELS unit)
 
 add_executable(server_tests server/http_server_test.cpp server/http_message_test.cpp server/static_files_test.cpp server/session_manager_test.cpp server/comparison_test.cpp server/stream_writer_test.cpp server/stream_hub_test.cpp
-                            server/experiment_test.cpp server/service_test.cpp server/units_test.cpp server/journal_test.cpp)
-target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB PkgConfig::SQLITE3 GTest::gtest_main usv_options)
+                            server/experiment_test.cpp server/service_test.cpp server/units_test.cpp server/journal_test.cpp
+                            server/class_test.cpp)
+target_link_libraries(server_tests PRIVATE usv_server PkgConfig::HTTPLIB PkgConfig::SQLITE3 PkgConfig::LIBARCHIVE GTest::gtest_main usv_options)
 # The experiment test replays what a session recorded with usv-sim itself.
 target_compile_definitions(server_tests PRIVATE USV_SIM_BIN="$<TARGET_FILE:usv-sim>")
 add_dependencies(server_tests usv-sim)

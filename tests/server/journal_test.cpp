@@ -17,6 +17,7 @@
 #include "server/ids.hpp"
 #include "server/requests.hpp"
 #include "server/service.hpp"
+#include "temp_dir.hpp"
 
 namespace usv::server {
 namespace {
@@ -25,22 +26,7 @@ namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using nlohmann::json;
 
-// A fresh directory under the system's temporary one, removed at the end.
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/usv-journal-test-XXXXXX";
-    path_ = mkdtemp(tmpl);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string path(const std::string& sub = "") const { return sub.empty() ? path_ : path_ + "/" + sub; }
-
- private:
-  std::string path_;
-};
+using testing::TempDir;
 
 ServiceOptions journal_options(const std::string& dir) {
   ServiceOptions o;
