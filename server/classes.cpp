@@ -269,6 +269,9 @@ Outcome<ClassView> Classes::of_session(const std::string& session_id) const {
   v.study = c->study;
   v.mode = c->mode;
   v.challenge = c->challenge;
+  if (c->challenge) {
+    if (const auto s = service_.manager().find(session_id)) v.met = challenge_met(*c->challenge, s->view().metrics);
+  }
   return v;
 }
 

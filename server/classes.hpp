@@ -90,6 +90,7 @@ struct ClassView {
   std::optional<Challenge> challenge;
   std::string spotlight;  // a student's id, or empty
   std::vector<StudentTile> students;
+  std::optional<bool> met;  // of_session: whether that student's run meets the challenge
 };
 
 struct Joined {

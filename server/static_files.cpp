@@ -10,6 +10,7 @@ struct Type {
 };
 constexpr std::array kTypes = {
     Type{".html", "text/html; charset=utf-8"}, Type{".js", "text/javascript; charset=utf-8"},
+    Type{".mjs", "text/javascript; charset=utf-8"},
     Type{".css", "text/css; charset=utf-8"},   Type{".woff2", "font/woff2"},
     Type{".woff", "font/woff"},                Type{".ttf", "font/ttf"},
 };
@@ -27,6 +28,7 @@ constexpr std::array kRules = {
     Rule{"node_modules/uplot/dist/", "uPlot.iife.min.js", {".js"}, true},
     Rule{"node_modules/uplot/dist/", "uPlot.min.css", {".css"}, true},
     Rule{"node_modules/katex/dist/", "katex.min.js", {".js"}, true},
+    Rule{"node_modules/qrcode-generator/dist/", "qrcode.mjs", {".mjs"}, true},  // the class page's QR code
     Rule{"node_modules/katex/dist/", "katex.min.css", {".css"}, true},
     Rule{"node_modules/katex/dist/fonts/", "", {".woff2", ".woff", ".ttf"}, true},
 };

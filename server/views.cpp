@@ -227,8 +227,10 @@ json tile_json(const StudentTile& t) {
 }  // namespace
 
 json student_class_json(const ClassView& v) {
-  return {{"id", v.id}, {"title", v.title}, {"study", v.study}, {"mode", class_mode_name(v.mode)},
-          {"challenge", v.challenge ? challenge_to_json(*v.challenge) : json(nullptr)}};
+  json j = {{"id", v.id}, {"title", v.title}, {"study", v.study}, {"mode", class_mode_name(v.mode)},
+            {"challenge", v.challenge ? challenge_to_json(*v.challenge) : json(nullptr)}};
+  if (v.met) j["met"] = *v.met;
+  return j;
 }
 
 json class_json(const ClassView& v, bool with_students) {

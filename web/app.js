@@ -14,7 +14,8 @@ import { wireExperiments } from './experiments.js';
 import { explainChatter } from './chatter.js';
 import { showLemmas } from './lemmas.js';
 import { initScenePicker, liveScene, showShip } from './ship-panel.js';
-import { control, createSession, openStream, refreshSession } from './session.js';
+import { adoptSession, control, createSession, openStream, refreshSession } from './session.js';
+import { joinClass, wireClassroom } from './classroom.js';
 import './counters.js';
 import './link.js';
 
@@ -96,14 +97,14 @@ function wireButtons() {
   $('btn-copy-link').addEventListener('click', () => navigator.clipboard && navigator.clipboard.writeText(location.href));
 }
 
-function enterFollowMode(id) {
+function enterFollowMode(id, why = `Following session ${id} read-only: you see its run live but cannot change it.`) {
   state.follow = true;
   state.id = id;
   $('session-id').textContent = id;
   const b = $('follow-banner');
   b.hidden = false;
-  b.textContent = `Following session ${id} read-only: you see its run live but cannot change it.`;
-  document.querySelectorAll('#panel-controls input, #panel-controls select, #group-link input, #btn-pause, #btn-step, #btn-reset, #compare-buttons button, #compare-buttons input, #cmp-swap, #cmp-remove, #open-experiment, #lesson, #btn-lesson, #note-form input, #btn-note')
+  b.textContent = why;
+  document.querySelectorAll('#panel-controls input, #panel-controls select, #group-link input, #btn-pause, #btn-step, #btn-reset, #compare-buttons button, #compare-buttons input, #cmp-swap, #cmp-remove, #open-experiment, #lesson, #btn-lesson, #note-form input, #btn-note, #class-form select, #class-form input, #btn-class')
     .forEach((el) => { el.disabled = true; });
 }
 
@@ -130,8 +131,19 @@ async function main() {
   state.channels = schema.metrics.channels;
   initBatchViews({ api, state, uPlot: window.uPlot, patch, setComparison });
   $('lemmas-box').addEventListener('toggle', () => { state.plots.resize(); state.dirty = true; });
-  const follow = new URLSearchParams(location.search).get('session');
-  if (follow) {
+  wireClassroom();
+  const query = new URLSearchParams(location.search);
+  const follow = query.get('session'), join = query.get('join');
+  if (join) {
+    // A student: a run of their own from the class's setup, theirs to change
+    // in a free class, the teacher's in a followed one.
+    const j = await joinClass(join);
+    if (j.token) adoptSession(j);
+    else {
+      enterFollowMode(j.id, 'Your run in the class: your teacher changes it, you watch it live.');
+      await refreshSession();
+    }
+  } else if (follow) {
     enterFollowMode(follow);
     await refreshSession();
   } else {

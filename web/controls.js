@@ -139,8 +139,9 @@ export function nonDefaultParams() {
 
 export function updateUrl() {
   if (state.follow) return;
-  const q = new URLSearchParams(nonDefaultParams());
-  if (state.comparison) q.set('compare', JSON.stringify(state.comparison.overrides));
+  // A student's page keeps its class's code: reloaded, it takes its run back.
+  const q = new URLSearchParams(state.joined ? { join: state.joined } : nonDefaultParams());
+  if (state.comparison && !state.joined) q.set('compare', JSON.stringify(state.comparison.overrides));
   const url = `${location.pathname}${q.toString() ? `?${q}` : ''}`;
   history.replaceState(null, '', url);
   $('follow-link').textContent = `${location.origin}${location.pathname}?session=${state.id}`;

@@ -1,4 +1,4 @@
-// Saves a file from the page: a URL (a canvas's data URL), or text.
+// Saves a file from the page: a URL (a canvas's data URL), a Blob, or text.
 export function downloadUrl(name, href) {
   const a = document.createElement('a');
   a.href = href;
@@ -6,8 +6,12 @@ export function downloadUrl(name, href) {
   a.click();
 }
 
-export function downloadText(name, type, text) {
-  const url = URL.createObjectURL(new Blob([text], { type }));
+export function downloadBlob(name, blob) {
+  const url = URL.createObjectURL(blob);
   downloadUrl(name, url);
   setTimeout(() => URL.revokeObjectURL(url), 1000);
+}
+
+export function downloadText(name, type, text) {
+  downloadBlob(name, new Blob([text], { type }));
 }

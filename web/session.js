@@ -104,6 +104,10 @@ function reconnect() {
     try {
       const r = await api('GET', `/api/sessions/${state.id}`);
       if (r.ok) { openStream(); return; }
+      if (r.status === 404 && state.joined) {
+        banner('The class has ended: your run ended with it.');
+        return;
+      }
       if (r.status === 404 && !state.follow) {
         // The server did not keep the session (no journal, or it was
         // reclaimed): start again with the same setup, and say so.

@@ -17,6 +17,7 @@ export const state = {
   id: null,
   token: null,       // null when following: read-only
   follow: false,
+  joined: null,      // the class code this page joined with (?join=CODE), or null
   params: null,      // in force
   sensitivity: null, // how much τ moves a level of Q(ψ) and Q(r)
   paramsVersion: 0,

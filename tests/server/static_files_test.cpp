@@ -25,6 +25,7 @@ class WebFolder {
                           "node_modules/katex/dist/fonts/KaTeX_Main-Regular.woff2",
                           "node_modules/katex/dist/fonts/KaTeX_Main-Regular.ttf", "node_modules/katex/dist/README.md",
                           "node_modules/playwright-core/index.js", "node_modules/.package-lock.json",
+                          "node_modules/qrcode-generator/dist/qrcode.mjs", "node_modules/qrcode-generator/dist/qrcode.js",
                           "tests/dashboard.test.mjs", "sub/app.js"}) {
       const auto p = root_ / f;
       std::filesystem::create_directories(p.parent_path());
@@ -52,19 +53,21 @@ class StaticFilesHttpTest : public ::testing::Test {
 
 TEST(StaticFilesTest, TheListServesTheDashboardAndItsLibrariesOnly) {
   for (const char* p : {"/", "/index.html", "/app.js", "/style.css", "/node_modules/uplot/dist/uPlot.iife.min.js",
-                        "/node_modules/katex/dist/katex.min.css", "/node_modules/katex/dist/fonts/KaTeX_Size1-Regular.woff"}) {
+                        "/node_modules/katex/dist/katex.min.css", "/node_modules/katex/dist/fonts/KaTeX_Size1-Regular.woff",
+                        "/class.html", "/node_modules/qrcode-generator/dist/qrcode.mjs"}) {
     EXPECT_TRUE(served_file(p).has_value()) << p;
   }
   for (const char* p : {"", "index.html", "/package.json", "/package-lock.json", "/.env", "/node_modules/uplot/package.json",
                         "/node_modules/uplot/dist/uPlot.esm.js", "/node_modules/playwright-core/index.js",
                         "/node_modules/katex/dist/README.md", "/node_modules/katex/dist/fonts/../katex.min.js",
                         "/node_modules/katex/dist/fonts/x.woff2/", "/node_modules//katex/dist/katex.min.js",
-                        "/tests/dashboard.test.mjs", "/sub/app.js", "/./app.js", "/..", "/a\\b.js", "/.hidden.js"}) {
+                        "/tests/dashboard.test.mjs", "/node_modules/qrcode-generator/dist/qrcode.js", "/app.mjs", "/sub/app.js", "/./app.js", "/..", "/a\\b.js", "/.hidden.js"}) {
     EXPECT_FALSE(served_file(p).has_value()) << p;
   }
   EXPECT_EQ(served_file("/")->relative_path, "index.html");
   EXPECT_EQ(served_file("/app.js")->content_type, "text/javascript; charset=utf-8");
   EXPECT_FALSE(served_file("/app.js")->library);
+  EXPECT_EQ(served_file("/node_modules/qrcode-generator/dist/qrcode.mjs")->content_type, "text/javascript; charset=utf-8");
   EXPECT_TRUE(served_file("/node_modules/katex/dist/fonts/KaTeX_Main-Regular.woff2")->library);
 }
 
@@ -73,7 +76,7 @@ TEST_F(StaticFilesHttpTest, EachKindIsServedOrAnswered404) {
   for (const char* p : {"/", "/app.js", "/style.css", "/node_modules/uplot/dist/uPlot.iife.min.js",
                         "/node_modules/uplot/dist/uPlot.min.css", "/node_modules/katex/dist/katex.min.js",
                         "/node_modules/katex/dist/katex.min.css", "/node_modules/katex/dist/fonts/KaTeX_Main-Regular.woff2",
-                        "/node_modules/katex/dist/fonts/KaTeX_Main-Regular.ttf"}) {
+                        "/node_modules/katex/dist/fonts/KaTeX_Main-Regular.ttf", "/node_modules/qrcode-generator/dist/qrcode.mjs"}) {
     auto r = c.Get(p);
     ASSERT_TRUE(r) << p;
     EXPECT_EQ(r->status, 200) << p;
@@ -82,7 +85,7 @@ TEST_F(StaticFilesHttpTest, EachKindIsServedOrAnswered404) {
   for (const char* p : {"/package.json", "/package-lock.json", "/.env", "/node_modules/uplot/package.json",
                         "/node_modules/uplot/dist/uPlot.esm.js", "/node_modules/playwright-core/index.js",
                         "/node_modules/.package-lock.json", "/node_modules/katex/dist/README.md",
-                        "/tests/dashboard.test.mjs", "/sub/app.js", "/missing.js", "/node_modules/uplot/dist/../package.json"}) {
+                        "/tests/dashboard.test.mjs", "/node_modules/qrcode-generator/dist/qrcode.js", "/app.mjs", "/sub/app.js", "/missing.js", "/node_modules/uplot/dist/../package.json"}) {
     auto r = c.Get(p);
     ASSERT_TRUE(r) << p;
     EXPECT_EQ(r->status, 404) << p;

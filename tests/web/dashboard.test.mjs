@@ -902,3 +902,133 @@ describe('dashboard', () => {
     rmSync(stateDir, { recursive: true, force: true });
   });
 });
+
+describe('a class', () => {
+  afterEach(async () => {
+    for (const p of [...openPages]) await p.close();
+    const violations = cspViolations.splice(0);
+    assert.deepEqual(violations, [], 'Content-Security-Policy violations');
+  });
+
+  // A student's page: the join link (or the dashboard with the code typed),
+  // a name, then the student's own run.
+  async function student(url, name, typeCode) {
+    const page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+    openPages.add(page);
+    page.on('close', () => openPages.delete(page));
+    page.on('console', (m) => { if (/Content Security Policy/i.test(m.text())) cspViolations.push(m.text()); });
+    const errors = [];
+    page.on('pageerror', (e) => errors.push(String(e)));
+    await page.goto(url);
+    if (typeCode) {
+      await page.waitForFunction(() => document.querySelector('[data-testid=session-id]').textContent);
+      await page.fill('#join-other-code', typeCode);
+      await Promise.all([page.waitForURL(/\?join=/), page.click('#join-other button[type=submit]')]);
+    }
+    await page.waitForSelector('#join-dialog:not([hidden])');
+    await page.fill('#join-name', name);
+    await page.click('#btn-join');
+    await page.waitForFunction(() => document.querySelector('[data-testid=session-id]').textContent &&
+      document.getElementById('sim-time').textContent !== '' && !document.getElementById('class-line').hidden);
+    return { page, errors };
+  }
+  const tileOf = (teacher, name) => teacher.evaluateHandle((n) => [...document.querySelectorAll('#tiles .tile')]
+    .find((t) => t.querySelector('h3').textContent === n), name);
+
+  it('a teacher and two students: joining by code, a live note, a pushed setting, the spotlight, a met challenge, the exports', async () => {
+    // The teacher's dashboard: a short settle_time, so that a challenge on
+    // the error can be met within seconds; then a class from this setup.
+    const { page: dash, errors } = await openPage(`${base}/`);
+    await dash.click('#group-advanced-box summary');
+    await dash.fill('#param-settle_time', '0.5');
+    await dash.press('#param-settle_time', 'Enter');
+    await linkSays(dash, 'settle_time', '0.5');
+    await dash.fill('#class-new-title', 'Period 3');
+    const [teacher] = await Promise.all([dash.context().waitForEvent('page'), dash.click('#btn-class')]);
+    openPages.add(teacher);
+    teacher.on('close', () => openPages.delete(teacher));
+    teacher.on('console', (m) => { if (/Content Security Policy/i.test(m.text())) cspViolations.push(m.text()); });
+    teacher.on('pageerror', (e) => errors.push(String(e)));
+    await teacher.waitForFunction(() => document.getElementById('join-code').textContent.length === 6);
+    const code = await teacher.textContent('#join-code');
+    assert.equal(await teacher.textContent('[data-testid=class-title]'), 'Period 3');
+    // The QR code is of the join link, drawn from its modules.
+    const qr = await teacher.evaluate(() => ({ text: document.getElementById('join-qr').dataset.text, modules: Number(document.getElementById('join-qr').dataset.modules) }));
+    assert.equal(qr.text, `${base}/?join=${code}`);
+    assert.ok(qr.modules >= 21, `a QR code has at least 21 modules a side, not ${qr.modules}`);
+
+    // Two students: one by the link with a hostile name, one typing the code on the dashboard.
+    const hostile = '<img src=x onerror="window.__pwned=1">A';  // 39 bytes: a name is at most 40
+    const { page: a, errors: errorsA } = await student(`${base}/?join=${code}`, hostile);
+    const { page: b, errors: errorsB } = await student(`${base}/`, 'Bo', code.toLowerCase());
+    const idA = await sessionId(a), idB = await sessionId(b);
+    assert.notEqual(idA, idB, 'a session each');
+    assert.match(await a.textContent('#class-line'), /Class “Period 3”: you are <img src=x/);
+    for (const s of [idA, idB]) assert.equal((await getSession(s)).params.settle_time, 0.5, 'from the class\'s setup');
+    await teacher.waitForFunction(() => document.querySelectorAll('#tiles .tile').length === 2);
+    assert.ok(await tileOf(teacher, hostile), 'the name shown as text');
+    for (const p of [teacher, a]) {
+      assert.equal(await p.evaluate(() => document.querySelectorAll('#tiles img, #class-line img, #board img').length), 0);
+      assert.equal(await p.evaluate(() => window.__pwned), undefined);
+    }
+
+    // A note on every screen at once.
+    await teacher.fill('#cls-note-title', 'Watch the rudder');
+    await teacher.fill('#cls-note-text', 'It chatters.');
+    await teacher.click('#cls-note');
+    for (const p of [a, b]) await p.waitForFunction(() => document.getElementById('note-title').textContent === 'Watch the rudder', null, { timeout: 5000 });
+    for (const s of [idA, idB]) {
+      const x = await (await fetch(`${base}/api/sessions/${s}/experiment`)).json();
+      assert.ok(x.events.some((e) => e.note && e.note.title === 'Watch the rudder'), 'recorded in every student\'s experiment');
+    }
+
+    // A setting pushed to everyone reaches every student's controls.
+    await teacher.selectOption('#cls-push-key', 'chi');
+    await teacher.fill('#cls-push-value', '0.02');
+    await teacher.click('#cls-push');
+    for (const p of [a, b]) await p.waitForFunction(() => document.getElementById('param-chi').value === '0.02', null, { timeout: 5000 });
+    await teacher.waitForFunction(() => [...document.querySelectorAll('#tiles .v-value')].every((d) => d.textContent === '0.02'));
+
+    // Ada tries her own chi (a free class); the teacher spotlights her run: Bo's comparison is her setting.
+    await a.fill('#param-chi', '0.05');
+    await a.press('#param-chi', 'Enter');
+    await teacher.waitForFunction((n) => [...document.querySelectorAll('#tiles .tile')].some((t) => t.querySelector('h3').textContent === n && t.querySelector('.v-value').textContent === '0.05'), hostile);
+    await (await tileOf(teacher, hostile)).evaluate((t) => t.querySelector('.v-spot').click());
+    await b.waitForSelector('#cmp-table:not([hidden])', { timeout: 5000 });
+    assert.equal((await getSession(idB)).comparison.params.chi, 0.05, 'Bo\'s comparison ship is Ada\'s setting');
+    assert.equal((await getSession(idB)).params.chi, 0.02, 'Bo\'s own run unchanged');
+    assert.equal((await getSession(idA)).comparison, null, 'the spotlit run itself has none');
+
+    // A challenge both runs meet: each tile says so, the leaderboard ranks them, the student's line says so.
+    await teacher.selectOption('#cls-ch-metric1', 'rms_heading_error');
+    await teacher.fill('#cls-ch-value1', '10');
+    await teacher.selectOption('#cls-ch-metric2', 'bits_per_s_fixed');
+    await teacher.fill('#cls-ch-value2', '1000000');
+    await teacher.click('#cls-ch-set');
+    await teacher.waitForFunction(() => [...document.querySelectorAll('#tiles .tile')].every((t) => t.dataset.met === 'true'), null, { timeout: 10000 });
+    await teacher.waitForFunction(() => document.querySelectorAll('#board li').length === 2);
+    assert.match(await teacher.textContent('#board li:first-child'), /chi = 0\.05/, 'the largest chi first');
+    await teacher.check('#board-anon');
+    await teacher.waitForFunction(() => !document.getElementById('board').textContent.includes('Bo'));
+    await a.waitForFunction(() => document.getElementById('class-line').dataset.met === 'true', null, { timeout: 5000 });
+    // A goal nobody meets: not met.
+    await teacher.selectOption('#cls-ch-metric2', '');
+    await teacher.fill('#cls-ch-value1', '0.0000001');
+    await teacher.click('#cls-ch-set');
+    await teacher.waitForFunction(() => [...document.querySelectorAll('#tiles .tile')].every((t) => t.dataset.met === 'false'));
+
+    // The class on the map: a point a student.
+    await teacher.waitForFunction(() => document.getElementById('class-map').dataset.points === '2');
+
+    // The exports: a row a student, and every experiment in one zip.
+    const csv = (await downloaded(teacher, '#cls-csv')).trim().split('\n');
+    assert.equal(csv.length, 3);
+    assert.match(csv[0], /^student,name,present,status,t,chi,/);
+    assert.ok(csv.some((l) => l.startsWith('s2,Bo,true,')), csv.join('\n'));
+    const [dl] = await Promise.all([teacher.waitForEvent('download'), teacher.click('#cls-zip')]);
+    const zip = Buffer.concat(await (await dl.createReadStream()).toArray());
+    assert.equal(zip.subarray(0, 2).toString(), 'PK', 'a zip archive');
+    assert.ok(zip.includes('students.json') && zip.includes('s1-img-src-x-onerror-') && zip.includes('s2-Bo.json'), 'a file a student, named by the id and the name\'s letters');
+    assert.deepEqual([...errors, ...errorsA, ...errorsB], []);
+  });
+});
