@@ -59,7 +59,10 @@ void BM_StreamEventWriter(benchmark::State& state) {
   Fixture f(state.range(0) != 0);
   const StreamBatch b = f.session.stream_batch(f.cursor, f.rows);
   StreamEventWriter w;
-  for (auto _ : state) benchmark::DoNotOptimize(w.write(f.session.id(), f.session.label(), b).data());
+  for (auto _ : state) {
+    std::string text;  // every event's own, as the hub's shared events have it
+    benchmark::DoNotOptimize(w.write(text, f.session.id(), f.session.label(), b).data());
+  }
 }
 
 }  // namespace

@@ -13,6 +13,12 @@
 // --slow-readers N, N more streams are opened with a small receive buffer
 // and never read: the server should drop them and the others not notice.
 //
+// With --class N, the load phase is a class: a teacher makes one, N
+// students join it by code (each from an address of its own, as behind the
+// proxy of a school; the server trusts 127.0.0.1 as that proxy) and stream
+// their own sessions, the teacher's view is fetched twice a second as its
+// page does, and every 10 s the teacher sends a note and pushes a setting.
+//
 // With --compare, every session of the load phase holds a comparison lane
 // (the default, chi = 0): two loops stepped and streamed a session. With
 // --sweep-runs N, a batch sweep of N runs (chi from 0 to 0.05, 100 s each)
@@ -66,6 +72,13 @@ using namespace usv;  // the replay check: experiments, samples
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// "12, 15, 9" (whole milliseconds), or "none".
+std::string ms_list(const std::vector<double>& v) {
+  std::string out;
+  for (const double x : v) out.append(out.empty() ? "" : ", ").append(std::to_string(static_cast<long long>(x + 0.5)));
+  return out.empty() ? "none" : out;
 }
 
 double percentile(std::vector<double> v, double p) {
@@ -145,6 +158,7 @@ struct Options {
   // (SIGKILL) and started again on the same port and state directory; the
   // streams reconnect with Last-Event-ID, and --check checks the restore.
   double restart_at = 0;
+  int class_size = 0;  // > 0: the load phase is a class of this many students (--class)
 };
 
 struct Server {
@@ -165,6 +179,7 @@ Server start_server(const Options& o, int port = 0) {
                     sessions = std::to_string(o.clients + o.slow_readers + 50);
   std::vector<std::string> args = {o.server, "--host", "127.0.0.1", "--port", std::to_string(port),
                                    "--max-streams", streams, "--max-sessions", sessions, "--state-dir", o.state_dir};
+  if (o.class_size > 0) args.insert(args.end(), {"--proxy", "127.0.0.1"});
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -201,6 +216,31 @@ Session create(httplib::Client& c, bool compare = false, bool coarse = false) {
   return {j["id"], j["token"]};
 }
 
+// --class: the class, made by its teacher.
+struct ClassRun {
+  std::string id, token, code;
+};
+
+ClassRun make_class(httplib::Client& c) {
+  auto r = c.Post("/api/classes", json{{"title", "usv-load class"}, {"mode", "free"}}.dump(), "application/json");
+  if (!r || r->status != 201) return {};
+  const json j = json::parse(r->body);
+  return {j["id"], j["token"], j["code"]};
+}
+
+// Student `i` joins by the code from an address of its own (10.x.y.z behind
+// the trusted proxy); `ms` gets the join's round trip.
+Session join_class(httplib::Client& c, const ClassRun& cls, int i, std::vector<double>& ms) {
+  const std::string from = "10." + std::to_string((i >> 16) & 255) + "." + std::to_string((i >> 8) & 255) + "." + std::to_string(i & 255);
+  const auto t0 = Clock::now();
+  auto r = c.Post("/api/join", {{"X-Forwarded-For", from}}, json{{"code", cls.code}, {"name", "student " + std::to_string(i)}}.dump(),
+                  "application/json");
+  if (!r || r->status != 201) return {};
+  ms.push_back(ms_since(t0));
+  const json j = json::parse(r->body);
+  return {j["id"], j["token"]};
+}
+
 // One streaming client: records its event arrival times and sim times, and
 // notices when a target params_version shows up.
 struct Client {
@@ -215,6 +255,7 @@ struct Client {
   std::vector<double> probe_ms;
   std::atomic<bool> connected{false};
   std::atomic<bool> saw_comparison{false};  // an event carried the comparison's columns
+  std::atomic<bool> saw_note{false};        // --class: an event carried the teacher's first note
   std::string buffer;  // bytes not yet split into events
   std::mutex* probe_mutex = nullptr;
   // With --restart-at: every row's stream position is checked to follow the
@@ -269,6 +310,7 @@ struct Client {
     connected = true;
     if (track) track_event(frame, now);
     if (events < 3 && !saw_comparison && frame.find("\"cmp_psi\":[") != std::string_view::npos) saw_comparison = true;
+    if (!saw_note && frame.find("\"title\":\"note 1\"") != std::string_view::npos) saw_note = true;
     double t = 0, version = 0;
     find_number(frame, "t", t, true);
     find_number(frame, "params_version", version, false);
@@ -650,9 +692,20 @@ int run(const Options& o) {
   const ProcStats bare = proc_stats(srv.pid);
   std::vector<std::unique_ptr<Client>> clients;
   const Session teacher = o.followers ? create(control, o.compare) : Session{};
-  // The session a new stream watches: the teacher's, or a new one of its own.
+  const ClassRun cls = o.class_size > 0 ? make_class(control) : ClassRun{};
+  if (o.class_size > 0 && cls.id.empty()) {
+    std::cerr << "usv-load: the class was refused\n";
+    ok = false;
+  }
+  std::vector<double> join_ms;
+  int joined = 0;
+  // The session a new stream watches: the teacher's, a student's own in the
+  // class, or a new one of its own.
   const bool restarting = o.restart_at > 0;
-  auto session_to_watch = [&] { return o.followers ? teacher : create(control, o.compare, restarting); };
+  auto session_to_watch = [&] {
+    if (o.class_size > 0) return join_class(control, cls, joined++, join_ms);
+    return o.followers ? teacher : create(control, o.compare, restarting);
+  };
   for (int i = 0; i < o.clients; ++i) {
     auto cl = std::make_unique<Client>();
     cl->session = session_to_watch();
@@ -748,6 +801,45 @@ int run(const Options& o) {
     });
   }
 
+  // --class: the teacher's view twice a second (its round trip, and the time
+  // between two views received: what the teacher's page sees as its update),
+  // and every 10 s a note and a pushed setting (their round trips).
+  std::vector<double> view_ms, view_every_ms, note_ms, push_ms;
+  std::size_t view_tiles = 0;
+  std::thread teacher_view, teacher_changes;
+  if (o.class_size > 0) {
+    teacher_view = std::thread([&] {
+      httplib::Client t("127.0.0.1", srv.port);
+      t.set_read_timeout(5, 0);
+      Clock::time_point last{};
+      for (auto next = Clock::now(); ms_since(window_start) < o.seconds * 1000; next += std::chrono::milliseconds(500)) {
+        std::this_thread::sleep_until(next);
+        const auto t0 = Clock::now();
+        auto r = t.Get("/api/classes/" + cls.id, {{"Authorization", "Bearer " + cls.token}});
+        if (!r || r->status != 200) continue;
+        const auto now = Clock::now();
+        view_ms.push_back(std::chrono::duration<double, std::milli>(now - t0).count());
+        if (last != Clock::time_point{}) view_every_ms.push_back(std::chrono::duration<double, std::milli>(now - last).count());
+        last = now;
+        view_tiles = json::parse(r->body)["students"].size();
+      }
+    });
+    teacher_changes = std::thread([&] {
+      httplib::Client t("127.0.0.1", srv.port);
+      t.set_read_timeout(10, 0);
+      const httplib::Headers auth = {{"Authorization", "Bearer " + cls.token}};
+      for (int n = 1; n * 10000 < o.seconds * 1000; ++n) {
+        while (ms_since(window_start) < n * 10000.0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        auto t0 = Clock::now();
+        auto r = t.Post("/api/classes/" + cls.id + "/notes", auth, json{{"title", "note " + std::to_string(n)}}.dump(), "application/json");
+        if (r && r->status == 200) note_ms.push_back(ms_since(t0));
+        t0 = Clock::now();
+        r = t.Patch("/api/classes/" + cls.id + "/params", auth, json{{"c1", n % 2 == 1 ? 1.6 : 1.5}}.dump(), "application/json");
+        if (r && r->status == 200) push_ms.push_back(ms_since(t0));
+      }
+    });
+  }
+
   std::vector<double> health_ms;
   std::thread health([&] {
     httplib::Client h("127.0.0.1", srv.port);
@@ -787,6 +879,8 @@ int run(const Options& o) {
   }
   while (ms_since(window_start) < o.seconds * 1000) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   health.join();
+  if (teacher_view.joinable()) teacher_view.join();
+  if (teacher_changes.joinable()) teacher_changes.join();
   if (restarting) {
     changer.join();
     restarter.join();
@@ -836,6 +930,22 @@ int run(const Options& o) {
       std::printf("  slow readers: %d opened, %lld dropped (target: all, while the others keep their pace)\n",
                   o.slow_readers, ev["dropped_slow"].get<long long>());
       if (ev["dropped_slow"].get<long long>() < o.slow_readers) ok = false;
+    }
+  }
+  if (o.class_size > 0) {
+    std::printf("  class: %zu students joined: join ms p50 %.1f  p99 %.1f  max %.1f (target p99 < 200)\n", join_ms.size(),
+                percentile(join_ms, 50), percentile(join_ms, 99), percentile(join_ms, 100));
+    std::printf("  teacher view (%zu tiles): answered ms p50 %.1f  p99 %.1f; received every ms p50 %.0f  p99 %.0f  max %.0f "
+                "(%zu views; target p99 < 1000)\n",
+                view_tiles, percentile(view_ms, 50), percentile(view_ms, 99), percentile(view_every_ms, 50),
+                percentile(view_every_ms, 99), percentile(view_every_ms, 100), view_ms.size());
+    std::printf("  a note to every student answered in ms: %s; a pushed setting: %s\n", ms_list(note_ms).c_str(),
+                ms_list(push_ms).c_str());
+    const long noted = std::count_if(clients.begin(), clients.end(), [](const auto& c) { return c->saw_note.load(); });
+    std::printf("  students whose stream carried the teacher's first note: %ld of %d\n", noted, o.class_size);
+    if (static_cast<int>(join_ms.size()) != o.class_size || view_tiles != static_cast<std::size_t>(o.class_size) || view_ms.empty() ||
+        (o.seconds > 10 && (note_ms.empty() || push_ms.empty() || noted != o.class_size))) {
+      ok = false;
     }
   }
   std::printf("  real-time factor over the run: min %.3f  median %.3f  max %.3f\n", percentile(rtf, 0),
@@ -907,15 +1017,21 @@ int main(int argc, char** argv) {
       else if (a == "--slow-readers") o.slow_readers = static_cast<int>(value(0, 1000));
       else if (a == "--state-dir" && i + 1 < argc) o.state_dir = argv[++i];
       else if (a == "--restart-at") o.restart_at = value(1, 600);
+      else if (a == "--class") o.class_size = static_cast<int>(value(1, 1000));
       else throw std::invalid_argument("unknown flag " + a);
     } catch (const std::exception& e) {
       std::cerr << "usv-load: " << e.what()
                 << "\nusage: usv-load [--server PATH] [--clients N] [--seconds S] [--churn N] [--probes N]\n"
                    "                [--frame-clients N] [--frame-requests N] [--compare] [--sweep-runs N]\n"
                    "                [--followers] [--slow-readers N] [--client-threads N] [--check]\n"
-                   "                [--state-dir DIR] [--restart-at S]\n";
+                   "                [--state-dir DIR] [--restart-at S] [--class N]\n";
       return 2;
     }
+  }
+  if (o.class_size > 0) o.clients = o.class_size;  // a stream a student
+  if (o.class_size > 0 && (o.followers || o.restart_at > 0)) {
+    std::cerr << "usv-load: --class is a load of its own, without --followers or --restart-at\n";
+    return 2;
   }
   if (o.restart_at > 0 && o.restart_at >= o.seconds - 2) {
     std::cerr << "usv-load: --restart-at must leave 2 s of the window after it (--seconds)\n";

@@ -1,5 +1,8 @@
 #include "io/experiment.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include <string>
 
 #include "io/io.hpp"
@@ -49,6 +52,55 @@ json event_to_json(const ExperimentEvent& e) {
   return j;
 }
 
+json challenge_to_json(const Challenge& c) {
+  json goals = json::array();
+  for (const ChallengeGoal& g : c.goals) goals.push_back({{"metric", g.metric}, {g.below ? "below" : "above", g.value}});
+  return {{"title", c.title}, {"goals", goals}};
+}
+
+std::optional<ParamError> challenge_from_json(const json& j, Challenge& out) {
+  if (!j.is_object()) return ParamError{"challenge", "A challenge is an object: title, goals."};
+  Challenge c;
+  for (const auto& [key, value] : j.items()) {
+    if (key == "title") {
+      if (!value.is_string() || value.get_ref<const std::string&>().size() > kMaxChallengeTitle) {
+        return ParamError{key, "title must be a string of at most " + std::to_string(kMaxChallengeTitle) + " bytes."};
+      }
+      c.title = value.get<std::string>();
+      if (std::any_of(c.title.begin(), c.title.end(), [](unsigned char ch) { return ch < 0x20 || ch == 0x7f; })) {
+        return ParamError{key, "title must be a string without control characters."};
+      }
+    } else if (key == "goals") {
+      if (!value.is_array() || value.empty() || value.size() > kMaxGoals) {
+        return ParamError{key, "goals must be a list of 1 to " + std::to_string(kMaxGoals) + " goals."};
+      }
+      for (const json& g : value) {
+        static const std::string kGoal =
+            "A goal is {\"metric\": a metric's name, \"below\": a number} or {\"metric\": ..., \"above\": a number}.";
+        if (!g.is_object() || g.size() != 2 || !g.contains("metric") || !g["metric"].is_string() ||
+            (g.contains("below") == g.contains("above"))) {
+          return ParamError{"goals", kGoal};
+        }
+        ChallengeGoal goal;
+        goal.metric = g["metric"].get<std::string>();
+        goal.below = g.contains("below");
+        const json& v = g[goal.below ? "below" : "above"];
+        if (!v.is_number() || !std::isfinite(v.get<double>())) return ParamError{"goals", kGoal};
+        goal.value = v.get<double>();
+        if (!metric_value(goal.metric, Metrics{})) {
+          return ParamError{"goals", "'" + goal.metric + "' is not a metric of the metric table (GET /api/schema, \"metrics\")."};
+        }
+        c.goals.push_back(std::move(goal));
+      }
+    } else {
+      return ParamError{key, "'" + key + "' is not a challenge field (title, goals)."};
+    }
+  }
+  if (c.goals.empty()) return ParamError{"goals", "A challenge needs its goals."};
+  out = std::move(c);
+  return std::nullopt;
+}
+
 json experiment_to_json(const Experiment& x) {
   json events = json::array();
   for (const ExperimentEvent& e : x.events) events.push_back(event_to_json(e));
@@ -58,6 +110,7 @@ json experiment_to_json(const Experiment& x) {
   if (!x.description.empty()) j["description"] = x.description;
   if (x.compare) j["compare"] = overrides_to_json(*x.compare);
   if (x.end_k >= 0) j["end_k"] = x.end_k;
+  if (x.challenge) j["challenge"] = challenge_to_json(*x.challenge);
   return j;
 }
 
@@ -136,9 +189,12 @@ std::vector<ParamError> experiment_from_json(const json& j, Experiment& out) {
       x.end_k = value.get<long long>();
     } else if (key == "events") {
       if (!value.is_array()) return {{key, "events must be an array."}};
+    } else if (key == "challenge") {
+      x.challenge.emplace();
+      if (auto why = challenge_from_json(value, *x.challenge)) return {{key, why->message}};
     } else {
       return {{key, "'" + key + "' is not a key of an experiment (format, version, title, description, params, compare, "
-                    "time_scale, events, end_k)."}};
+                    "time_scale, events, end_k, challenge)."}};
     }
   }
   if (j.contains("events")) {

@@ -1,5 +1,9 @@
 #include "io/io.hpp"
 
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+
 #include <array>
 
 #include "render/picture.hpp"
@@ -264,6 +268,48 @@ void metrics_into(json::object_t& o, const Metrics& m) {
   } else if (const auto it = o.find("link"); it != o.end()) {
     o.erase(it);
   }
+}
+
+void append_json_number(std::string& out, double v) {
+  if (!std::isfinite(v)) {
+    out += "null";
+    return;
+  }
+  char buf[32];
+  const auto end = std::to_chars(buf, buf + sizeof buf, v).ptr;
+  out.append(buf, end);
+  if (std::none_of(buf, end, [](char c) { return c == '.' || c == 'e'; })) out += ".0";
+}
+
+void append_json_number(std::string& out, long long v) {
+  char buf[24];
+  out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
+
+void append_metrics_json(std::string& out, const Metrics& m) {
+  // The summary's keys by name, and where "link" falls among them.
+  static const std::vector<const SummaryKey*> sorted = [] {
+    std::vector<const SummaryKey*> v;
+    for (const SummaryKey& k : summary_keys()) v.push_back(&k);
+    std::sort(v.begin(), v.end(), [](const SummaryKey* a, const SummaryKey* b) { return a->key < b->key; });
+    return v;
+  }();
+  out += '{';
+  bool link = m.link, first = true;
+  for (const SummaryKey* k : sorted) {
+    if (link && k->key > "link") {
+      out.append(first ? "\"link\":" : ",\"link\":").append(link_to_json(m).dump());
+      link = false;
+      first = false;
+    }
+    out.append(first ? "\"" : ",\"").append(k->key).append("\":");
+    const double v = k->column->value(m, k->channel);
+    if (k->column->whole) append_json_number(out, static_cast<long long>(v));
+    else append_json_number(out, v);
+    first = false;
+  }
+  if (link) out.append(first ? "\"link\":" : ",\"link\":").append(link_to_json(m).dump());
+  out += '}';
 }
 
 json metrics_table_to_json() {

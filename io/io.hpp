@@ -65,6 +65,16 @@ json metrics_to_json(const Metrics& m);
 // The same object written into `o`, reusing the keys already there: what a
 // stream writer that keeps its document between events calls.
 void metrics_into(json::object_t& o, const Metrics& m);
+// The same object as JSON text appended to `out`, its keys in the order
+// of a JSON object's (by name), every number as append_json_number writes
+// it: what metrics_to_json(m).dump() reads back as, number for number (a
+// stream event's metrics, 30 times a second a client).
+void append_metrics_json(std::string& out, const Metrics& m);
+// A number as JSON text: the shortest that reads back as the same double
+// (std::to_chars), a whole one with ".0" as nlohmann's dump writes it;
+// null when it is not finite.
+void append_json_number(std::string& out, double v);
+void append_json_number(std::string& out, long long v);
 // The metric table (sim/metric_table.hpp): every column with its names (one
 // per channel for a per-channel one), unit, label and where it appears, and
 // the channels.

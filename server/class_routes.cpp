@@ -42,8 +42,10 @@ void add_class_routes(http::Transport& http, const RouteContext& c) {
       });
     });
   });
-  teacher("GET", kClass, true, [with_tiles](Classes& cl, const std::string& id, const std::string& token, const json&, Response& res) {
-    answer(res, cl.view(id, token), 200, with_tiles);
+  teacher("GET", kClass, true, [](Classes& cl, const std::string& id, const std::string& token, const json&, Response& res) {
+    const auto v = cl.view(id, token);
+    if (!v) return send_error(res, v.error());
+    res.set_content(class_view_text(*v), "application/json");
   });
   teacher("DELETE", kClass, true, [](Classes& cl, const std::string& id, const std::string& token, const json&, Response& res) {
     const auto done = cl.end(id, token);
@@ -89,7 +91,7 @@ void add_class_routes(http::Transport& http, const RouteContext& c) {
           });
   teacher("GET", kClass + "/results\\.csv", true,
           [](Classes& cl, const std::string& id, const std::string& token, const json&, Response& res) {
-            const auto v = cl.view(id, token);
+            const auto v = cl.view(id, token, true);
             if (!v) return send_error(res, v.error());
             res.set_header("Content-Disposition", "attachment; filename=\"usv-class-" + id + "-results.csv\"");
             res.set_content(class_results_csv(*v), "text/csv");

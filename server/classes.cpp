@@ -10,34 +10,11 @@
 #include "server/requests.hpp"
 #include "server/service.hpp"
 #include "server/views.hpp"
-#include "sim/metric_table.hpp"
 
 namespace usv::server {
 namespace {
 
 using nlohmann::json;
-
-// The column `name` names (a per-channel one with its channel's suffix),
-// and the channel.
-const MetricColumn* metric_column(const std::string& name, std::size_t& channel) {
-  for (const MetricColumn& c : kMetricColumns) {
-    if (c.source != MetricSource::kMetrics) continue;
-    if (!c.per_channel && name == c.name) {
-      channel = 0;
-      return &c;
-    }
-    if (c.per_channel) {
-      for (std::size_t i = 0; i < kMetricChannels.size(); ++i) {
-        if (name.size() == c.name.size() + 1 + kMetricChannels[i].suffix.size() && name.starts_with(c.name) &&
-            name[c.name.size()] == '_' && name.ends_with(kMetricChannels[i].suffix)) {
-          channel = i;
-          return &c;
-        }
-      }
-    }
-  }
-  return nullptr;
-}
 
 // Join codes: letters and digits that are not read as one another (no 0/O, 1/I/L).
 constexpr std::string_view kCodeAlphabet = "ABCDEFGHJKMNPQRSTUVWXYZ23456789";
@@ -67,24 +44,6 @@ const char* const kModeNames[] = {"free", "follow"};
 
 const char* class_mode_name(ClassMode m) { return kModeNames[static_cast<int>(m)]; }
 
-std::optional<double> metric_value(const std::string& name, const Metrics& m) {
-  std::size_t channel = 0;
-  const MetricColumn* c = metric_column(name, channel);
-  if (c == nullptr) return std::nullopt;
-  return c->value(m, channel);
-}
-
-bool challenge_met(const Challenge& c, const Metrics& m) {
-  for (const ChallengeGoal& g : c.goals) {
-    std::size_t channel = 0;
-    const MetricColumn* col = metric_column(g.metric, channel);
-    if (col == nullptr || (col->settled && m.error_samples == 0)) return false;
-    const double v = col->value(m, channel);
-    if (!(g.below ? v < g.value : v > g.value)) return false;
-  }
-  return true;
-}
-
 Classes::Classes(Service& service, Journal* journal, ClassOptions options)
     : service_(service), journal_(journal), options_(options) {}
 
@@ -98,7 +57,7 @@ std::optional<Error> Classes::keep(const Class& c) {
   json doc = {{"id", c.id},           {"code", c.code},   {"token_hash", c.token_hash},
               {"title", c.title},     {"study", c.study}, {"mode", class_mode_name(c.mode)},
               {"setup", io::experiment_to_json(c.setup)}, {"pushed", c.pushed},
-              {"challenge", c.challenge ? challenge_to_json(*c.challenge) : json(nullptr)},
+              {"challenge", c.challenge ? io::challenge_to_json(*c.challenge) : json(nullptr)},
               {"spotlight", c.spotlight}, {"created_ms", ms_of(c.created)}};
   if (auto why = journal_->put_class(c.id, 0, doc.dump())) return not_kept("The class was not changed", *why);
   return std::nullopt;
@@ -130,6 +89,7 @@ Outcome<CreatedClass> Classes::create(NewClass r, Clock::time_point now) {
   c->setup = std::move(r.setup);
   if (c->setup.title.empty()) c->setup.title = c->title;
   c->challenge = std::move(r.challenge);
+  if (!c->challenge) c->challenge = c->setup.challenge;  // a lesson's own
   c->created = std::chrono::system_clock::now();
   const std::string token = random_hex(16);
   c->token_hash = token_hash(token);
@@ -173,7 +133,7 @@ std::vector<Authorized> Classes::sessions_of(const Class& c) const {
   return out;
 }
 
-ClassView Classes::view_of(const Class& c) const {
+ClassView Classes::view_of(const Class& c, bool with_requested) const {
   ClassView v;
   v.id = c.id;
   v.code = c.code;
@@ -192,17 +152,10 @@ ClassView Classes::view_of(const Class& c) const {
     t.name = s.name;
     t.session = s.session;
     if (auto session = service_.manager().find(s.session)) {
-      const SessionView sv = session->view();
       t.present = true;
-      t.status = sv.status;
-      t.t = sv.t;
-      t.value = study != nullptr ? study->get(sv.requested) : 0;
-      t.metrics = sv.metrics;
-      t.psi = sv.sample.psi;
-      t.psi_d = sv.sample.psi_d;
-      t.rudder = sv.sample.u;
-      t.met = c.challenge && challenge_met(*c.challenge, sv.metrics);
-      t.requested = sv.requested;
+      t.run = session->tile(study);
+      t.met = c.challenge && challenge_met(*c.challenge, t.run.metrics);
+      if (with_requested) t.requested = session->requested();
     }
     v.students.push_back(std::move(t));
   }
@@ -275,11 +228,11 @@ Outcome<ClassView> Classes::of_session(const std::string& session_id) const {
   return v;
 }
 
-Outcome<ClassView> Classes::view(const std::string& id, const std::string& token) const {
+Outcome<ClassView> Classes::view(const std::string& id, const std::string& token, bool with_requested) const {
   auto c = find(id, token);
   if (!c) return c.error();
   std::lock_guard lock((*c)->m);
-  return view_of(**c);
+  return view_of(**c, with_requested);
 }
 
 Outcome<ClassView> Classes::control(const std::string& id, const std::string& token, const ControlRequest& r,
@@ -341,12 +294,12 @@ void Classes::apply_spotlight(const Class& c) const {
   if (it == c.students.end()) return;
   const auto shown = service_.manager().find(it->session);
   if (!shown) return;
-  const Params target = shown->view().requested;
+  const Params target = shown->requested();
   for (const Authorized& a : sessions_of(c)) {
     if (a.session().id() == it->session) continue;
     // The spotlit run's setting as overrides of this student's own.
     Overrides o;
-    for (const ParamValue& v : changed_values(a.session().view().requested, target)) {
+    for (const ParamValue& v : changed_values(a.session().requested(), target)) {
       if (!shared_with_comparison(*v.spec)) o.set(v.spec->key, v.value);
     }
     service_.set_comparison(a, o);

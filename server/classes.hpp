@@ -21,6 +21,7 @@
 
 #include "server/outcome.hpp"
 #include "server/session.hpp"
+#include "sim/challenge.hpp"
 #include "sim/experiment.hpp"
 
 namespace usv::server {
@@ -32,28 +33,9 @@ struct NoteRequest;
 struct ControlRequest;
 using ParamsEdit = std::function<std::vector<ParamError>(Params&)>;
 
-// A goal of a challenge, in the metric table's terms (sim/metric_table.hpp):
-// a metric (a column's name; a per-channel one with its channel's suffix),
-// and the side of `value` it must be on.
-struct ChallengeGoal {
-  std::string metric;
-  bool below = true;  // metric < value; else metric > value
-  double value = 0;
-};
-struct Challenge {
-  std::string title;
-  std::vector<ChallengeGoal> goals;  // all must hold
-};
-// The value of the metric `name` (a kMetrics column of the metric table), or
-// nullopt when the table has no such column.
-std::optional<double> metric_value(const std::string& name, const Metrics& m);
-// Whether a run's metrics meet every goal; a goal on a metric counted after
-// settle_time is not met before a sample was counted.
-bool challenge_met(const Challenge& c, const Metrics& m);
-
 enum class ClassMode { kFree, kFollow };
 
-inline constexpr std::size_t kMaxClassTitle = 120, kMaxStudentName = 40, kMaxGoals = 8;
+inline constexpr std::size_t kMaxClassTitle = 120, kMaxStudentName = 40;
 inline constexpr std::size_t kJoinCodeLength = 6;
 
 // A new class: its setup (parameters, or an experiment every student's
@@ -75,12 +57,9 @@ struct JoinRequest {
 struct StudentTile {
   std::string id, name, session;
   bool present = false;  // the session still exists
-  SessionStatus status = SessionStatus::kRunning;
-  double t = 0, value = 0;  // sim time; the studied parameter's requested value
-  Metrics metrics;
-  double psi = 0, psi_d = 0, rudder = 0;  // deg: heading, desired heading, rudder applied
+  Session::Tile run;     // what its run shows (when present)
   bool met = false;
-  Params requested;
+  Params requested;  // only in a view asked for with it
 };
 
 struct ClassView {
@@ -131,7 +110,8 @@ class Classes {
   Outcome<ClassView> of_session(const std::string& session_id) const;
 
   // The teacher's operations: each checks `token` first.
-  Outcome<ClassView> view(const std::string& id, const std::string& token) const;
+  // `with_requested`: every tile with its run's requested parameters too (the results' export).
+  Outcome<ClassView> view(const std::string& id, const std::string& token, bool with_requested = false) const;
   Outcome<ClassView> control(const std::string& id, const std::string& token, const ControlRequest& r, Clock::time_point now);
   Outcome<ClassView> push(const std::string& id, const std::string& token, const nlohmann::json& values);
   Outcome<ClassView> note(const std::string& id, const std::string& token, const NoteRequest& r, Clock::time_point now);
@@ -164,7 +144,7 @@ class Classes {
     mutable std::mutex m;  // the students and the settings above
   };
   Outcome<std::shared_ptr<Class>> find(const std::string& id, const std::string& token) const;
-  ClassView view_of(const Class& c) const;
+  ClassView view_of(const Class& c, bool with_requested = false) const;
   std::optional<Error> keep(const Class& c);  // the class's own record, to the journal
   bool allow_join(const std::string& client, double cost, Clock::time_point now);
   // Every present student's session, authorized by the class.

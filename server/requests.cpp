@@ -132,37 +132,7 @@ std::optional<Error> plain_text(const json& v, const std::string& key, std::size
 
 Outcome<Challenge> parse_challenge(const json& body) {
   Challenge c;
-  for (const auto& [key, value] : body.items()) {
-    if (key == "title") {
-      if (auto e = plain_text(value, key, kMaxClassTitle, true, c.title)) return *e;
-    } else if (key == "goals") {
-      if (!value.is_array() || value.empty() || value.size() > kMaxGoals) {
-        return Error::invalid("goals must be a list of 1 to " + std::to_string(kMaxGoals) + " goals.", key);
-      }
-      for (const json& g : value) {
-        static const std::string kGoal =
-            "A goal is {\"metric\": a metric's name, \"below\": a number} or {\"metric\": ..., \"above\": a number}.";
-        if (!g.is_object() || g.size() != 2 || !g.contains("metric") || !g["metric"].is_string() ||
-            (g.contains("below") == g.contains("above"))) {
-          return Error::invalid(kGoal, "goals");
-        }
-        ChallengeGoal goal;
-        goal.metric = g["metric"].get<std::string>();
-        goal.below = g.contains("below");
-        const json& v = g[goal.below ? "below" : "above"];
-        if (!v.is_number() || !std::isfinite(v.get<double>())) return Error::invalid(kGoal, "goals");
-        goal.value = v.get<double>();
-        if (!metric_value(goal.metric, Metrics{})) {
-          return Error::invalid("'" + goal.metric + "' is not a metric of the metric table (GET /api/schema, \"metrics\").",
-                                "goals");
-        }
-        c.goals.push_back(std::move(goal));
-      }
-    } else {
-      return Error::invalid("'" + key + "' is not a challenge field (title, goals).", key);
-    }
-  }
-  if (c.goals.empty()) return Error::invalid("A challenge needs its goals.", "goals");
+  if (auto why = io::challenge_from_json(body, c)) return Error::invalid(why->message, why->key);
   return c;
 }
 

@@ -328,11 +328,9 @@ void Session::reanchor(Clock::time_point now) {
 
 void Session::record_latest() {
   const Simulation& main = state_.run->main();
-  ring_.push(main.sample().k, stream_row(main.sample(), main.params()));
+  ring_.push(main.sample().k, main.sample(), main.params());
   const Simulation* cmp = state_.run->comparison();
-  if (cmp != nullptr && cmp->status() == RunStatus::kRunning) {
-    cmp_ring_.push(cmp->sample().k, stream_row(cmp->sample(), cmp->params()));
-  }
+  if (cmp != nullptr && cmp->status() == RunStatus::kRunning) cmp_ring_.push(cmp->sample().k, cmp->sample(), cmp->params());
 }
 
 void Session::step_locked() {
@@ -531,6 +529,19 @@ SessionView Session::view() const {
     v.cmp_sample = cmp->sample();
   }
   return v;
+}
+
+Session::Tile Session::tile(const ParamSpec* key) const {
+  std::lock_guard lock(m_);
+  const Simulation& main = state_.run->main();
+  const Sample& s = main.sample();
+  return {.status = status_, .t = s.t, .value = key != nullptr ? key->get(state_.requested) : 0, .psi = s.psi,
+          .psi_d = s.psi_d, .rudder = s.u, .metrics = main.metrics()};
+}
+
+Params Session::requested() const {
+  std::lock_guard lock(m_);
+  return state_.requested;
 }
 
 StreamBatch Session::stream_batch(long long after, std::size_t max_rows, long long up_to) const {

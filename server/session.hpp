@@ -37,6 +37,7 @@ inline constexpr double kMinTimeScale = 0.1, kMaxTimeScale = 50.0, kDefaultTimeS
 inline bool time_scale_ok(double v) { return v >= kMinTimeScale && v <= kMaxTimeScale; }
 // Samples a session keeps for its streams: 4 s at 1x and dt = 1 ms; 80 ms at 50x.
 inline constexpr std::size_t kRingCapacity = 4096;
+static_assert((kRingCapacity & (kRingCapacity - 1)) == 0, "a ring masks k: a power of two");
 // Behind real time by more than this, a session drops the backlog (resyncs).
 inline constexpr double kResyncLag_s = 0.2;
 
@@ -209,6 +210,17 @@ class Session {
   std::optional<Error> swap_comparison();
 
   SessionView view() const;
+  // What a class's tile shows of the run (server/classes.hpp), copied under
+  // its lock without the rest of a view: status, time, metrics, the newest
+  // heading, desired heading and rudder, and the requested value of `key`.
+  struct Tile {
+    SessionStatus status = SessionStatus::kRunning;
+    double t = 0, value = 0, psi = 0, psi_d = 0, rudder = 0;
+    Metrics metrics;
+  };
+  Tile tile(const ParamSpec* key) const;
+  // The requested parameters (including on-reset values not yet in force).
+  Params requested() const;
   // The rows after the stream position `after` up to `up_to` (the newest
   // when negative), at most `max_rows` (decimated evenly, always ending with
   // the last of them). A stream position counts samples across resets (the

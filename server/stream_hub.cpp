@@ -186,7 +186,7 @@ std::shared_ptr<const StreamChannel::SharedEvent> StreamHub::Thread::make_event(
     e->after_k = s.cursor;
     e->last_k = b.last_k;
     if (b.changed || change != s.seen_change) {
-      e->text = s.writer.write(session.id(), session.label(), b);
+      s.writer.write(e->text, session.id(), session.label(), b);
       ++encoded;
     }
     return e;

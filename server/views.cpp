@@ -1,6 +1,10 @@
 #include "server/views.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cctype>
+#include <charconv>
+#include <cmath>
 
 #include "io/experiment.hpp"
 #include "io/io.hpp"
@@ -149,31 +153,87 @@ void columns_into(json::object_t& samples, std::string_view prefix, const std::v
   }
 }
 
+// Every key of a stream event but its samples.
 void stream_event_into(json::object_t& o, const std::string& id, const std::string& label, const StreamBatch& b) {
   status_into(o, id, label, b);
-  json::object_t& columns = as_object(slot(o, "samples"));
-  slot(columns, "k") = b.ks;
-  columns_into(columns, "", b.rows);
-  // The receivers' values while the link is on (section 14): what the
-  // controller and the ship hold, to plot over what was sent.
-  for (std::size_t c = 0; c < kLinkColumns.size(); ++c) {
-    const std::string key(kLinkColumns[c].name);
-    if (b.link) column_into(columns, key, b.rows, kStreamColumnCount + c);
-    else erase_key(columns, key);
-  }
-  if (!b.cmp_rows.empty()) {
-    columns_into(columns, kComparisonPrefix, b.cmp_rows, &b.cmp_has);
-  } else if (columns.size() > kStreamColumns.size() + 1 + (b.link ? kLinkColumns.size() : 0)) {  // the comparison's, from an earlier event
-    std::string key(kComparisonPrefix);
-    for (const SampleColumn& c : kStreamColumns) {
-      key.resize(kComparisonPrefix.size());
-      erase_key(columns, key.append(c.name));
-    }
-  }
   progress_into(o, b);
   comparison_into(slot(o, "comparison"), b);
   if (b.skipped > 0) slot(o, "skipped") = b.skipped;
   else erase_key(o, "skipped");
+}
+
+// The samples of an event as a JSON object (stream_event_json's: the
+// writer writes the same as text).
+void samples_into(json::object_t& columns, const StreamBatch& b) {
+  slot(columns, "k") = b.ks;
+  columns_into(columns, "", b.rows);
+  // The receivers' values while the link is on (section 14): what the
+  // controller and the ship hold, to plot over what was sent.
+  if (b.link) {
+    for (std::size_t c = 0; c < kLinkColumns.size(); ++c) column_into(columns, std::string(kLinkColumns[c].name), b.rows, kStreamColumnCount + c);
+  }
+  if (!b.cmp_rows.empty()) columns_into(columns, kComparisonPrefix, b.cmp_rows, &b.cmp_has);
+}
+
+// One column of an event's samples: the sample numbers, a streamed column of
+// the rows, a receiver's column, or the comparison's.
+struct EventColumn {
+  std::string name;
+  enum Source { kK, kRows, kComparison } source;
+  std::size_t c;
+};
+
+// The columns an event carries, in the order of a JSON object's keys (by
+// name, as nlohmann's objects keep them), for each shape of event: with the
+// link on or not, with a comparison or not.
+const std::vector<EventColumn>& event_columns(bool link, bool comparison) {
+  static const std::array<std::vector<EventColumn>, 4> shapes = [] {
+    std::array<std::vector<EventColumn>, 4> out;
+    for (int shape = 0; shape < 4; ++shape) {
+      std::vector<EventColumn>& v = out[static_cast<std::size_t>(shape)];
+      v.push_back({"k", EventColumn::kK, 0});
+      for (std::size_t c = 0; c < kStreamColumns.size(); ++c) v.push_back({std::string(kStreamColumns[c].name), EventColumn::kRows, c});
+      if ((shape & 1) != 0) {
+        for (std::size_t c = 0; c < kLinkColumns.size(); ++c) {
+          v.push_back({std::string(kLinkColumns[c].name), EventColumn::kRows, kStreamColumnCount + c});
+        }
+      }
+      if ((shape & 2) != 0) {
+        for (std::size_t c = 0; c < kStreamColumns.size(); ++c) {
+          v.push_back({std::string(kComparisonPrefix).append(kStreamColumns[c].name), EventColumn::kComparison, c});
+        }
+      }
+      std::sort(v.begin(), v.end(), [](const EventColumn& a, const EventColumn& b) { return a.name < b.name; });
+    }
+    return out;
+  }();
+  return shapes[(link ? 1u : 0u) + (comparison ? 2u : 0u)];
+}
+
+// The samples object as text: what samples_into makes, dumped.
+void append_samples(std::string& out, const StreamBatch& b) {
+  out += '{';
+  bool first = true;
+  for (const EventColumn& col : event_columns(b.link, !b.cmp_rows.empty())) {
+    if (!first) out += ',';
+    first = false;
+    out.append("\"").append(col.name).append("\":[");
+    const std::size_t n = col.source == EventColumn::kK ? b.ks.size() : b.rows.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i > 0) out += ',';
+      if (col.source == EventColumn::kK) {
+        io::append_json_number(out, b.ks[i]);
+      } else if (col.source == EventColumn::kRows) {
+        io::append_json_number(out, b.rows[i][col.c]);
+      } else if (b.cmp_has[i]) {
+        io::append_json_number(out, b.cmp_rows[i][col.c]);
+      } else {
+        out += "null";
+      }
+    }
+    out += ']';
+  }
+  out += '}';
 }
 
 }  // namespace
@@ -181,17 +241,57 @@ void stream_event_into(json::object_t& o, const std::string& id, const std::stri
 json stream_event_json(const std::string& id, const std::string& label, const StreamBatch& b) {
   json j;
   stream_event_into(as_object(j), id, label, b);
+  samples_into(as_object(slot(as_object(j), "samples")), b);
   return j;
 }
 
-const std::string& StreamEventWriter::write(const std::string& id, const std::string& label, const StreamBatch& b) {
-  stream_event_into(as_object(doc_), id, label, b);
-  // The event's id is the sample index of its last row: a client that
+const std::string& StreamEventWriter::write(std::string& t, const std::string& id, const std::string& label, const StreamBatch& b) {
+  const auto dumped = [](const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); };
+  if (id != id_ || id_json_.empty()) id_ = id, id_json_ = dumped(id);
+  if (label != label_ || label_json_.empty()) label_ = label, label_json_ = dumped(label);
+  t.clear();
+  t.reserve(last_size_ + last_size_ / 8 + 64);
+  // The event's id is the stream position of its last row: a client that
   // reconnects with it (Last-Event-ID) continues with the next sample.
-  text_.assign("id: ").append(std::to_string(b.last_k)).append("\ndata: ");
-  text_ += doc_.dump(-1, ' ', false, json::error_handler_t::replace);
-  text_ += "\n\n";
-  return text_;
+  t.assign("id: ");
+  io::append_json_number(t, b.last_k);
+  // Keys by name, as stream_event_json's object keeps them.
+  t.append("\ndata: {\"comparison\":");
+  if (b.comparison) t += dumped(comparison_json(b));
+  else t += "null";
+  t.append(",\"id\":").append(id_json_).append(",\"label\":").append(label_json_).append(",\"lag_s\":");
+  io::append_json_number(t, b.lag_s);
+  t.append(",\"metrics\":");
+  io::append_metrics_json(t, b.metrics);
+  if (b.note.index >= 0) {
+    if (b.note.index != note_index_) {
+      note_index_ = b.note.index;
+      note_json_ = dumped({{"index", b.note.index}, {"k", b.note.k}, {"title", b.note.title}, {"text", b.note.text}, {"pause", b.note.pause}});
+    }
+    t.append(",\"note\":").append(note_json_);
+  }
+  t.append(",\"params_version\":");
+  io::append_json_number(t, static_cast<long long>(b.params_version));
+  if (b.status == SessionStatus::kDiverged) t.append(",\"reason\":").append(dumped(b.reason));
+  t.append(",\"resyncs\":");
+  io::append_json_number(t, b.resyncs);
+  t.append(",\"samples\":");
+  append_samples(t, b);
+  if (b.script_left > 0) {
+    t.append(",\"script_left\":");
+    io::append_json_number(t, b.script_left);
+  }
+  if (b.skipped > 0) {
+    t.append(",\"skipped\":");
+    io::append_json_number(t, b.skipped);
+  }
+  t.append(",\"status\":\"").append(status_name(b.status)).append("\",\"t\":");
+  io::append_json_number(t, b.t);
+  t.append(",\"time_scale\":");
+  io::append_json_number(t, b.time_scale);
+  t += "}\n\n";
+  last_size_ = t.size();
+  return t;
 }
 
 json sweep_json(const SweepJobView& v) {
@@ -199,52 +299,72 @@ json sweep_json(const SweepJobView& v) {
           {"columns", v.columns}, {"axes", v.axes},                     {"rows_from", v.rows_from}, {"rows", v.rows}};
 }
 
-json challenge_to_json(const Challenge& c) {
-  json goals = json::array();
-  for (const ChallengeGoal& g : c.goals) goals.push_back({{"metric", g.metric}, {g.below ? "below" : "above", g.value}});
-  return {{"title", c.title}, {"goals", goals}};
-}
-
 namespace {
 
-// The tile's figures: the studied key's value, the tracking error and the
-// three channels' bits a second (fixed code), NaN as null.
-json tile_json(const StudentTile& t) {
-  json j = {{"id", t.id}, {"name", t.name}, {"session", t.session}, {"present", t.present}};
-  if (!t.present) return j;
-  j["status"] = status_name(t.status);
-  j["t"] = t.t;
-  j["value"] = t.value;
-  for (const char* m : {"rms_heading_error", "max_abs_heading_error", "bits_per_s_fixed"}) j[m] = *metric_value(m, t.metrics);
-  j["settled"] = t.metrics.error_samples > 0;
-  j["psi"] = t.psi;
-  j["psi_d"] = t.psi_d;
-  j["rudder"] = t.rudder;
-  j["met"] = t.met;
-  return j;
+// A tile as JSON text: who, and for a present run its status, the studied
+// key's value, the tracking error and the three channels' bits a second
+// (fixed code), its heading, desired heading and rudder, and whether it
+// meets the challenge; NaN as null. Written straight as text: the teacher's
+// view holds a tile a student (1,000) twice a second.
+void append_tile(std::string& out, const StudentTile& t) {
+  const auto str = [&](std::string_view key, const std::string& v) {
+    out.append(",\"").append(key).append("\":").append(json(v).dump(-1, ' ', false, json::error_handler_t::replace));
+  };
+  const auto num = [&](std::string_view key, double v) {
+    out.append(",\"").append(key).append("\":");
+    io::append_json_number(out, v);
+  };
+  const auto flag = [&](std::string_view key, bool v) { out.append(",\"").append(key).append(v ? "\":true" : "\":false"); };
+  out += "{\"id\":" + json(t.id).dump();
+  str("name", t.name);
+  flag("present", t.present);
+  str("session", t.session);
+  if (t.present) {
+    num("bits_per_s_fixed", *metric_value("bits_per_s_fixed", t.run.metrics));
+    num("max_abs_heading_error", *metric_value("max_abs_heading_error", t.run.metrics));
+    flag("met", t.met);
+    num("psi", t.run.psi);
+    num("psi_d", t.run.psi_d);
+    num("rms_heading_error", *metric_value("rms_heading_error", t.run.metrics));
+    num("rudder", t.run.rudder);
+    flag("settled", t.run.metrics.error_samples > 0);
+    str("status", status_name(t.run.status));
+    num("t", t.run.t);
+    num("value", t.run.value);
+  }
+  out += '}';
 }
 
 }  // namespace
 
 json student_class_json(const ClassView& v) {
   json j = {{"id", v.id}, {"title", v.title}, {"study", v.study}, {"mode", class_mode_name(v.mode)},
-            {"challenge", v.challenge ? challenge_to_json(*v.challenge) : json(nullptr)}};
+            {"challenge", v.challenge ? io::challenge_to_json(*v.challenge) : json(nullptr)}};
   if (v.met) j["met"] = *v.met;
   return j;
 }
 
 json class_json(const ClassView& v, bool with_students) {
+  if (with_students) return json::parse(class_view_text(v));
   json j = student_class_json(v);
   j["code"] = v.code;
   j["params"] = io::params_to_json(v.setup.params);
   j["spotlight"] = v.spotlight.empty() ? json(nullptr) : json(v.spotlight);
-  if (with_students) {
-    json tiles = json::array();
-    for (const StudentTile& t : v.students) tiles.push_back(tile_json(t));
-    j["students"] = std::move(tiles);
-  }
   j["size"] = v.students.size();
   return j;
+}
+
+std::string class_view_text(const ClassView& v) {
+  std::string out = class_json(v, false).dump(-1, ' ', false, json::error_handler_t::replace);
+  out.pop_back();  // the object's '}': the tiles go last
+  out += ",\"students\":[";
+  out.reserve(out.size() + v.students.size() * 320);
+  for (std::size_t i = 0; i < v.students.size(); ++i) {
+    if (i > 0) out += ',';
+    append_tile(out, v.students[i]);
+  }
+  out += "]}";
+  return out;
 }
 
 namespace {
@@ -292,7 +412,7 @@ std::string class_results_csv(const ClassView& v) {
   out += ",met\n";
   for (const StudentTile& t : v.students) {
     out += csv_field(t.id) + "," + csv_field(t.name) + "," + (t.present ? "true" : "false") + ",";
-    if (t.present) out += std::string(status_name(t.status)) + "," + format_number(t.t);
+    if (t.present) out += std::string(status_name(t.run.status)) + "," + format_number(t.run.t);
     else out += ",";
     for (const ParamSpec* k : keys) {
       out += ',';
@@ -300,7 +420,7 @@ std::string class_results_csv(const ClassView& v) {
     }
     for (const auto& m : metrics) {
       out += ',';
-      if (t.present) out += format_number(*metric_value(m.first, t.metrics));
+      if (t.present) out += format_number(*metric_value(m.first, t.run.metrics));
     }
     out += std::string(",") + (t.present && t.met ? "true" : "false") + "\n";
   }

@@ -25,17 +25,24 @@ json detail_json(const SessionView& v);   // GET /api/sessions/{id}
 // the lag, and the samples skipped.
 json stream_event_json(const std::string& id, const std::string& label, const StreamBatch& b);
 
-// A stream's event text, "data: <stream_event_json>\n\n", written over the
-// document of the stream's previous event: the keys, arrays and strings
-// already there are reused, so that an event costs almost no allocations
-// (what 1,000 streams at 30 events/s spent most of their time in).
+// A stream's event text, "id: <position>\ndata: <stream_event_json>\n\n",
+// written straight as text into `out` (replacing what it held; sized once
+// for an event as large as the stream's last, so that an event costs one
+// allocation, the text's own):
+// the same keys in the same order as stream_event_json's dump, every number
+// the same double (std::to_chars's shortest text), without a JSON value a
+// number or a key (what 1,000 streams at 30 events/s spent most of their
+// time in). The session's id and label and the latest note, which seldom
+// change, are escaped once and kept.
 class StreamEventWriter {
  public:
-  const std::string& write(const std::string& id, const std::string& label, const StreamBatch& b);
+  const std::string& write(std::string& out, const std::string& id, const std::string& label, const StreamBatch& b);
 
  private:
-  json doc_;
-  std::string text_;
+  std::size_t last_size_ = 0;
+  std::string id_, label_, id_json_, label_json_;  // as given, and as JSON strings
+  long long note_index_ = -1;
+  std::string note_json_;
 };
 
 // A sweep job: id, status, runs done of total, its columns and axes, and the
@@ -46,10 +53,12 @@ json sweep_json(const SweepJobView& v);
 // sample columns, the time-scale range, the stream caps, the comparison's
 // columns, the paper's setting and the batch limits, and what the ship
 // picture needs (its shapes, the default rudder range, the trail).
-// Classes (server/classes.hpp): a challenge; the teacher's view of a class
+// Classes (server/classes.hpp): the teacher's view of a class
 // (`with_students`: every tile); what a student's page shows of its class.
-json challenge_to_json(const Challenge& c);
 json class_json(const ClassView& v, bool with_students);
+// class_json(v, true) as text (what GET /api/classes/{id} answers, twice a
+// second a teacher): the tiles written straight as text.
+std::string class_view_text(const ClassView& v);
 json student_class_json(const ClassView& v);
 // The class's results, a row a student: who, the setting (the studied key and
 // every key some student's run differs from the class's setup in) and the

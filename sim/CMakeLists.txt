@@ -4,6 +4,7 @@ add_library(usv_sim
   comparison.cpp
   sweep.cpp
   experiment.cpp
+  challenge.cpp
   metrics.cpp
   link.cpp
   simulation.cpp

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "sim/challenge.hpp"
 #include "sim/comparison.hpp"
 #include "sim/params.hpp"
 
@@ -46,6 +47,8 @@ struct Experiment {
   double time_scale = 1;
   std::vector<ExperimentEvent> events;
   long long end_k = -1;              // the sample the last run reached when it was saved; -1: its duration
+  // A lesson's challenge for a class that starts from it (the replay leaves it alone).
+  std::optional<Challenge> challenge;
 };
 
 // The live state a timeline acts on: the parameters requested (including

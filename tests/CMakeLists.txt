@@ -57,6 +57,13 @@ set_tests_properties(load.followers_short PROPERTIES LABELS load TIMEOUT 120)
 add_test(NAME load.restart COMMAND usv-load --server $<TARGET_FILE:usv-server>
          --clients 200 --seconds 12 --restart-at 5 --churn 0 --probes 20 --frame-clients 0 --check)
 set_tests_properties(load.restart PROPERTIES LABELS load TIMEOUT 120)
+# A class: 100 students join by code (each from an address of its own behind
+# the trusted proxy) and stream their own runs, the teacher's view twice a
+# second, a note and a pushed setting at 10 s: every join answered, every
+# tile in the view, every student's stream carries the note.
+add_test(NAME load.class_short COMMAND usv-load --server $<TARGET_FILE:usv-server>
+         --class 100 --seconds 12 --churn 0 --probes 10 --frame-clients 0 --check)
+set_tests_properties(load.class_short PROPERTIES LABELS load TIMEOUT 120)
 
 # deploy/nginx.conf with two servers behind Debian's nginx, on loopback.
 add_test(NAME deploy.nginx COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/nginx_test.sh $<TARGET_FILE:usv-server>

@@ -10,6 +10,8 @@
 
 #include "io/experiment.hpp"
 #include "io/io.hpp"
+#include "sim/challenge.hpp"
+#include "sim/simulation.hpp"
 
 namespace usv {
 namespace {
@@ -75,7 +77,7 @@ TEST(LessonsTest, EveryLessonLoadsAndHasNotes) {
     EXPECT_TRUE(std::any_of(x.events.begin(), x.events.end(), [](const auto& e) { return e.kind == EventKind::kNote; }));
   }
   EXPECT_GE(n, 3);
-  EXPECT_LE(n, 5);
+  EXPECT_LE(n, 6);
 }
 
 TEST(LessonsTest, WhatQuantizationCosts) {
@@ -122,6 +124,35 @@ TEST(LessonsTest, ADisturbanceToReject) {
 
 // An experiment from a document's text: its JSON's problem or its content's,
 // and `out` left as it was on either.
+// "At chi = 0.002 the error is small, but the channels carry about 25,000
+// bit/s: not met." "Somewhere between chi = 0.03 and chi = 0.09 both goals
+// hold." Each run judged as a live one is at 40 s: its metrics after
+// settle_time, against the lesson's own challenge.
+TEST(LessonsTest, TheClassChallengeHasAnAnswerBetweenItsBounds) {
+  const Experiment x = load("06-the-class-challenge");
+  ASSERT_TRUE(x.challenge);
+  ASSERT_EQ(x.challenge->goals.size(), 2u);
+  const auto at = [&](double chi) {
+    Params p = x.params;
+    p.chi = p.chi_psi = p.chi_r = p.chi_tau = chi;
+    p.duration = 40;
+    return run(p).metrics;
+  };
+  const Metrics fine = at(0.002);
+  EXPECT_LT(fine.rms_heading_error, 0.012);
+  EXPECT_NEAR(*metric_value("bits_per_s_fixed", fine), 25000, 2500);
+  EXPECT_FALSE(challenge_met(*x.challenge, fine));
+  int met = 0;
+  double largest = 0;
+  for (double chi = 0.01; chi <= 0.2; chi += 0.005) {
+    if (challenge_met(*x.challenge, at(chi))) ++met, largest = chi;
+  }
+  EXPECT_GT(met, 0);
+  EXPECT_GT(largest, 0.03);
+  EXPECT_LT(largest, 0.09);
+  EXPECT_FALSE(challenge_met(*x.challenge, at(0.2)));  // too coarse: the error shows
+}
+
 TEST(LessonsTest, AnExperimentFromTextSaysTheFirstProblem) {
   Experiment x;
   x.title = "before";

@@ -88,6 +88,31 @@ TEST_F(ClassTest, StudentsJoinByCodeOnSessionsOfTheirOwnFromTheClassSetup) {
   EXPECT_TRUE(v->students[0].present);
 }
 
+TEST_F(ClassTest, AClassFromALessonTakesItsChallengeUnlessItGivesOne) {
+  const json lesson = {{"format", "usv-heading-lab experiment"}, {"version", 1}, {"title", "L"},
+                       {"params", {{"chi", 0.01}}},
+                       {"challenge", {{"title", "cheap"}, {"goals", {{{"metric", "messages_q_tau"}, {"below", 5}}}}}},
+                       {"events", json::array()}};
+  const CreatedClass c = create({{"title", "From a lesson"}, {"experiment", lesson}});
+  ASSERT_TRUE(c.view.challenge);
+  EXPECT_EQ(c.view.challenge->title, "cheap");
+  EXPECT_EQ(c.view.challenge->goals[0].metric, "messages_q_tau");
+  EXPECT_EQ(requested(join(c.view.code).session->id()).chi, 0.01);
+  const CreatedClass own = create({{"title", "Own"}, {"experiment", lesson},
+                                   {"challenge", {{"goals", {{{"metric", "rms_heading_error"}, {"below", 1}}}}}}});
+  EXPECT_EQ(own.view.challenge->goals[0].metric, "rms_heading_error");
+  // A bad class is refused with the field at fault.
+  for (const json& bad : {json{{"title", ""}}, json{{"title", "x"}, {"mode", "watch"}}, json{{"title", "x"}, {"study", "nope"}},
+                          json{{"title", "x"}, {"params", {{"chi", -1}}}}, json{{"title", "x"}, {"lesson", "a"}, {"params", json::object()}},
+                          json{{"title", "x\n"}}, json{{"title", "x"}, {"colour", 1}}}) {
+    EXPECT_FALSE(parse_new_class(bad, service.options().defaults)) << bad.dump();
+  }
+  EXPECT_FALSE(parse_join({{"code", "ABC"}, {"name", "a\tb"}}));
+  EXPECT_FALSE(parse_join({{"code", "ABC"}, {"name", std::string(41, 'a')}}));
+  EXPECT_FALSE(parse_join({{"name", "a"}}));
+  EXPECT_EQ(service.classes().size(), 2u);  // none of them made a class
+}
+
 TEST_F(ClassTest, TheCodeGivesOnlyAJoinAndTheTeachersTokenTheClass) {
   const CreatedClass c = create({{"title", "T"}});
   const Joined s = join(c.view.code);
@@ -214,6 +239,32 @@ TEST_F(ClassTest, EndingTheClassEndsItsSessionsAndItsCode) {
   EXPECT_EQ(service.classes().view(c.view.id, c.token).error().kind, ErrorKind::kNotFound);
 }
 
+TEST_F(ClassTest, TheTeachersViewIsJsonWithATileAStudentAndNamesAsText) {
+  const CreatedClass c = create({{"title", "T"}});
+  const std::string name = "\"quote\" \\ </script> é";
+  const Joined a = join(c.view.code, name);
+  join(c.view.code, "Bo");
+  service.manager().tick(t0 + 11s);
+  const auto v = service.classes().view(c.view.id, c.token);
+  ASSERT_TRUE(v);
+  const json j = json::parse(class_view_text(*v));
+  ASSERT_EQ(j["students"].size(), 2u);
+  const json& t = j["students"][0];
+  EXPECT_EQ(t["name"], name);
+  EXPECT_EQ(t["session"], a.session->id());
+  EXPECT_EQ(t["present"], true);
+  EXPECT_EQ(t["status"], "running");
+  EXPECT_EQ(t["settled"], true);
+  const SessionView sv = a.session->view();
+  EXPECT_EQ(t["rms_heading_error"].get<double>(), sv.metrics.rms_heading_error);  // to the bit
+  EXPECT_EQ(t["psi"].get<double>(), sv.sample.psi);
+  EXPECT_EQ(t["t"].get<double>(), sv.t);
+  EXPECT_EQ(t["value"].get<double>(), sv.requested.chi);
+  EXPECT_EQ(j["code"], c.view.code);
+  EXPECT_EQ(j["size"], 2);
+  EXPECT_EQ(class_json(*v, true), j);
+}
+
 // A CSV line split into fields by RFC 4180's rules.
 std::vector<std::string> csv_fields(const std::string& line) {
   std::vector<std::string> out(1);
@@ -234,7 +285,7 @@ TEST_F(ClassTest, TheResultsAreARowAStudentWithHostileNamesKeptAsText) {
   const Joined b = join(c.view.code, "Cy");
   ASSERT_TRUE(service.patch_params(*service.authorize(b.session->id(), b.token, t0), params_edit({{"c2", 3.0}})));
   service.manager().tick(t0 + 12s);
-  const auto v = service.classes().view(c.view.id, c.token);
+  const auto v = service.classes().view(c.view.id, c.token, true);
   ASSERT_TRUE(v);
   std::istringstream csv(class_results_csv(*v));
   std::string header, row1, row2;

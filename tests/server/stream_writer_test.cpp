@@ -1,9 +1,13 @@
-// The stream writer reuses one document from event to event; what it sends
-// must be, byte for byte, what a fresh stream_event_json would be, whatever
-// the events before it held (a comparison that came and went, a divergence,
-// skipped samples, fewer or more rows).
+// The stream writer reuses one document from event to event and writes the
+// samples straight as text; what it sends must be what a fresh
+// stream_event_json dumped would be: the same id line, the same keys in the
+// same order, every number the same double to the bit (the samples' text is
+// std::to_chars's shortest, not nlohmann's), whatever the events before it
+// held (a comparison that came and went, a divergence, skipped samples,
+// fewer or more rows).
 #include <gtest/gtest.h>
 
+#include "io/io.hpp"
 #include "server/session.hpp"
 #include "server/views.hpp"
 
@@ -29,7 +33,16 @@ TEST(StreamEventWriterTest, ReusingItsDocumentSendsWhatAFreshBuildWould) {
   int checked = 0;
   auto check = [&](std::size_t rows, const char* what) {
     const StreamBatch b = s.stream_batch(cursor, rows);
-    EXPECT_EQ(w.write(s.id(), s.label(), b), fresh(s, b)) << what;
+    std::string sent = "what the buffer held before";
+    w.write(sent, s.id(), s.label(), b);
+    const std::string expected = fresh(s, b);
+    const std::size_t data = expected.find("data: ") + 6;
+    ASSERT_EQ(sent.substr(0, data), expected.substr(0, data)) << what;  // the id line
+    ASSERT_TRUE(sent.ends_with("}\n\n")) << what;
+    const json got = json::parse(sent.substr(data)), want = json::parse(expected.substr(data));
+    EXPECT_EQ(got, want) << what;
+    EXPECT_EQ(got.dump(), want.dump()) << what;  // the same keys, in the same order, every number printed the same
+    EXPECT_EQ(std::vector<std::string>(got["samples"].size(), ""), std::vector<std::string>(want["samples"].size(), "")) << what;
     cursor = b.last_k;
     ++checked;
   };
@@ -57,6 +70,11 @@ TEST(StreamEventWriterTest, ReusingItsDocumentSendsWhatAFreshBuildWould) {
   check(9, "skipped samples");
   step(33ms);
   check(9, "no skip again");
+  ASSERT_TRUE(s.patch_params([](Params& p) { return io::apply_json({{"delay", 2}, {"loss", 0.05}, {"link_seed", 7}}, p); }).empty());
+  step(100ms);
+  ASSERT_TRUE(s.stream_batch(cursor, 9).link);
+  ASSERT_TRUE(s.view().metrics.link);
+  check(9, "the link on: the receivers' columns, the link's metrics");
   ASSERT_TRUE(s.patch_params([](Params& p) {
                  p.dt = 0.01;  // unstable for the paper's gains, on reset
                  return std::vector<ParamError>{};
@@ -73,7 +91,7 @@ TEST(StreamEventWriterTest, ReusingItsDocumentSendsWhatAFreshBuildWould) {
   step(33ms);
   check(9, "running again: the reason is gone");
   check(9, "nothing new");
-  EXPECT_EQ(checked, 12);
+  EXPECT_EQ(checked, 13);
 }
 
 }  // namespace
