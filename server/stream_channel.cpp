@@ -10,6 +10,7 @@ StreamChannel::Waiter::Waiter() { sem_init(&sem, 0, 0); }
 StreamChannel::Waiter::~Waiter() { sem_destroy(&sem); }
 
 void StreamChannel::Waiter::post() {
+  posted = true;
   int v = 0;
   if (sem_getvalue(&sem, &v) == 0 && v > 0) return;  // already awake; a wake-up more is harmless anyway
   sem_post(&sem);

@@ -34,7 +34,10 @@ class StreamChannel {
     Waiter& operator=(const Waiter&) = delete;
     void post();
     void sleep_until(Clock::time_point deadline);  // returns early after a post
+    // Whether a post came since the last call (a change, a close, a new stream).
+    bool take_posted() { return posted.exchange(false); }
     sem_t sem;
+    std::atomic<bool> posted{false};
   };
   void attach(Waiter& w);
   void detach(Waiter& w);

@@ -59,10 +59,19 @@ void StreamHub::Thread::run() {
       streams.clear();
       return;
     }
+    // Without a post since the last pass (no change, close or new stream), a
+    // stream that is not due has nothing to do: it is not even looked at
+    // (its session's counters live in 1,000 other cache lines).
+    const bool posted = wake.take_posted();
     const auto now = Clock::now();
     auto earliest = now + std::chrono::milliseconds(50);
     for (std::size_t i = 0; i < streams.size();) {
       HubStream& s = *streams[i];
+      if (!posted && now + kHubSlack < s.next_event) {
+        earliest = std::min(earliest, s.next_event);
+        ++i;
+        continue;
+      }
       step(s, now);
       if (s.end.load() != HubStream::End::kOpen) {
         streams[i] = std::move(streams.back());

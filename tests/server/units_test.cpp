@@ -6,6 +6,9 @@
 #include "server/sample_ring.hpp"
 #include "server/session.hpp"
 #include "sim/experiment.hpp"
+#include "sim/simulation.hpp"
+
+#include <cmath>
 
 namespace usv::server {
 namespace {
@@ -25,6 +28,30 @@ TEST(SampleRing, KeepsTheNewestCapacityRowsByK) {
   EXPECT_EQ(ring.first_k(), 6);
   EXPECT_EQ(ring.last_k(), 9);
   for (long long k = 6; k <= 9; ++k) EXPECT_EQ(ring.at(k)[0], static_cast<double>(k));
+}
+
+// A row is each streamed column's value as the sample table defines it
+// (its member, or its derivation), then the receivers', in table order:
+// checked on samples of a real run, where every column moves.
+TEST(SampleRing, ARowIsEveryStreamedColumnsValueInTableOrder) {
+  Params p;
+  p.chi = p.chi_psi = p.chi_r = p.chi_tau = 0.01;
+  p.loss = 0.1;  // the receivers' columns differ from what was sent
+  p.duration = 0.5;
+  SampleRing ring(1024);
+  long long checked = 0;
+  run(p, [&](const Sample& s) {
+    ring.push(s.k, s, p);
+    const StreamRow& row = ring.at(s.k);
+    for (std::size_t c = 0; c < kStreamColumnCount; ++c) {
+      const double want = kStreamColumns[c].value(s, p);
+      EXPECT_TRUE(row[c] == want || (std::isnan(row[c]) && std::isnan(want))) << kStreamColumns[c].name << " at k " << s.k;
+    }
+    for (std::size_t c = 0; c < kLinkColumns.size(); ++c) EXPECT_EQ(row[kStreamColumnCount + c], kLinkColumns[c].value(s, p));
+    EXPECT_EQ(stream_row(s, p), row);
+    ++checked;
+  });
+  EXPECT_EQ(checked, 501);
 }
 
 TEST(SampleRing, AKThatDoesNotFollowStartsOver) {

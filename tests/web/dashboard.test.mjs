@@ -95,6 +95,18 @@ async function samples(page) {
 // The scene the ship's canvas shows, as the page writes it on the canvas.
 const shownScene = async (page) => JSON.parse(await page.getAttribute('#ship', 'data-scene'));
 const getSession = async (id) => (await fetch(`${base}/api/sessions/${id}`)).json();
+// axe-core's WCAG 2.1 A/AA rules on the page as it stands: no violation, and the rules really ran.
+async function axeAudit(page, label) {
+  const axeSource = readFileSync(createRequire(path.join(web, 'package.json')).resolve('axe-core/axe.min.js'), 'utf8');
+  await page.evaluate(axeSource);  // through the debugger protocol: the page's CSP does not apply
+  const result = await page.evaluate(() => window.axe.run(document, {
+    runOnly: { type: 'tag', values: ['wcag2a', 'wcag2aa', 'wcag21a', 'wcag21aa'] },
+  }));
+  const found = result.violations.map((v) => `${label}: ${v.id} (${v.impact}): ` +
+    v.nodes.slice(0, 3).map((n) => `${n.target.join(' ')} ${n.failureSummary.replace(/\s+/g, ' ')}`).join(' | '));
+  assert.deepEqual(found, []);
+  assert.ok(result.passes.length > 20, `${label}: axe ran ${result.passes.length} passing rules`);
+}
 
 before(async () => {
   ({ child: server, port } = await startServer());
@@ -810,7 +822,6 @@ describe('dashboard', () => {
   });
 
   it('axe-core finds no WCAG 2.1 A/AA violation: every panel open, the follower view, a phone', async () => {
-    const axeSource = readFileSync(createRequire(path.join(web, 'package.json')).resolve('axe-core/axe.min.js'), 'utf8');
     const audit = async (page, label) => {
       await page.evaluate(() => {  // every panel open, a comparison showing its table
         for (const d of document.querySelectorAll('details')) d.open = true;
@@ -820,14 +831,7 @@ describe('dashboard', () => {
         await page.waitForSelector('#cmp-table:not([hidden])');
       }
       await sleep(600);  // plots drawn, legends filled
-      await page.evaluate(axeSource);  // through the debugger protocol: the page's CSP does not apply
-      const result = await page.evaluate(() => window.axe.run(document, {
-        runOnly: { type: 'tag', values: ['wcag2a', 'wcag2aa', 'wcag21a', 'wcag21aa'] },
-      }));
-      const found = result.violations.map((v) => `${label}: ${v.id} (${v.impact}): ` +
-        v.nodes.slice(0, 3).map((n) => `${n.target.join(' ')} ${n.failureSummary.replace(/\s+/g, ' ')}`).join(' | '));
-      assert.deepEqual(found, []);
-      assert.ok(result.passes.length > 20, `${label}: axe ran ${result.passes.length} passing rules`);
+      await axeAudit(page, label);
     };
     const { page } = await openPage(`${base}/`, { width: 1280, height: 2600 });
     await audit(page, 'every panel');
@@ -1029,6 +1033,9 @@ describe('a class', () => {
     const zip = Buffer.concat(await (await dl.createReadStream()).toArray());
     assert.equal(zip.subarray(0, 2).toString(), 'PK', 'a zip archive');
     assert.ok(zip.includes('students.json') && zip.includes('s1-img-src-x-onerror-') && zip.includes('s2-Bo.json'), 'a file a student, named by the id and the name\'s letters');
+    // The teacher's page and a student's meet WCAG 2.1 A/AA as the dashboard does.
+    await axeAudit(teacher, 'the class page');
+    await axeAudit(b, 'a student\'s page');
     assert.deepEqual([...errors, ...errorsA, ...errorsB], []);
   });
 });
