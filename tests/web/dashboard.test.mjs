@@ -1036,6 +1036,13 @@ describe('a class', () => {
     // The teacher's page and a student's meet WCAG 2.1 A/AA as the dashboard does.
     await axeAudit(teacher, 'the class page');
     await axeAudit(b, 'a student\'s page');
+
+    // Ending the class (the page asks first) ends its runs: a student's page says so.
+    teacher.once('dialog', (d) => d.accept());
+    await teacher.click('#cls-end');
+    await teacher.waitForFunction(() => /has ended/.test(document.getElementById('banner').textContent));
+    assert.equal((await fetch(`${base}/api/sessions/${idA}`)).status, 404);
+    await a.waitForFunction(() => /The class has ended/.test(document.getElementById('banner').textContent), null, { timeout: 10000 });
     assert.deepEqual([...errors, ...errorsA, ...errorsB], []);
   });
 });
