@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cstdint>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -219,16 +221,35 @@ void append_samples(std::string& out, const StreamBatch& b) {
     first = false;
     out.append("\"").append(col.name).append("\":[");
     const std::size_t n = col.source == EventColumn::kK ? b.ks.size() : b.rows.size();
+    // A value the row before had, to the bit, is the same text: quantized
+    // columns, the rudder and the constant bounds repeat most of the time,
+    // and a number's text costs tens of nanoseconds.
+    std::uint64_t prev_bits = 0;
+    char prev_text[32];
+    std::size_t prev_len = 0;
+    auto number = [&](double v) {
+      const auto bits = std::bit_cast<std::uint64_t>(v);
+      if (prev_len > 0 && bits == prev_bits) {
+        out.append(prev_text, prev_len);
+        return;
+      }
+      const std::size_t at = out.size();
+      io::append_json_number(out, v);
+      prev_len = out.size() - at <= sizeof prev_text ? out.size() - at : 0;  // a number's text is at most 26 bytes
+      out.copy(prev_text, prev_len, at);
+      prev_bits = bits;
+    };
     for (std::size_t i = 0; i < n; ++i) {
       if (i > 0) out += ',';
       if (col.source == EventColumn::kK) {
         io::append_json_number(out, b.ks[i]);
       } else if (col.source == EventColumn::kRows) {
-        io::append_json_number(out, b.rows[i][col.c]);
+        number(b.rows[i][col.c]);
       } else if (b.cmp_has[i]) {
-        io::append_json_number(out, b.cmp_rows[i][col.c]);
+        number(b.cmp_rows[i][col.c]);
       } else {
         out += "null";
+        prev_len = 0;
       }
     }
     out += ']';
