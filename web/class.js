@@ -90,6 +90,10 @@ function tileFor(s) {
   el.querySelector('.v-spot').addEventListener('click', async () => {
     say(await call('PUT', `/api/classes/${id}/spotlight`, { student: s.id }), `${s.name}'s run is everyone's comparison now.`);
   });
+  // A click anywhere on the tile opens the run read-only, as its "Open" link does (keyboards use the link).
+  el.addEventListener('click', (e) => {
+    if (!e.target.closest('a, button')) window.open(el.querySelector('.v-open').href, '_blank', 'noopener');
+  });
   t = { el, canvas: el.querySelector('canvas') };
   view.tiles.set(s.id, t);
   return t;

@@ -1021,6 +1021,16 @@ describe('a class', () => {
     await teacher.click('#cls-ch-set');
     await teacher.waitForFunction(() => [...document.querySelectorAll('#tiles .tile')].every((t) => t.dataset.met === 'false'));
 
+    // A click on a tile opens that student's run read-only.
+    const [opened] = await Promise.all([teacher.context().waitForEvent('page'),
+      (await tileOf(teacher, 'Bo')).evaluate((t) => t.querySelector('h3').click())]);
+    openPages.add(opened);
+    opened.on('close', () => openPages.delete(opened));
+    await opened.waitForFunction(() => document.querySelector('[data-testid=session-id]').textContent);
+    assert.equal(await opened.textContent('[data-testid=session-id]'), idB);
+    assert.ok(await opened.isDisabled('#btn-pause'), 'read-only');
+    await opened.close();
+
     // The class on the map: a point a student.
     await teacher.waitForFunction(() => document.getElementById('class-map').dataset.points === '2');
 
