@@ -1,6 +1,5 @@
 #include "io/experiment.hpp"
 
-#include <algorithm>
 #include <cmath>
 
 #include <string>
@@ -67,7 +66,7 @@ std::optional<ParamError> challenge_from_json(const json& j, Challenge& out) {
         return ParamError{key, "title must be a string of at most " + std::to_string(kMaxChallengeTitle) + " bytes."};
       }
       c.title = value.get<std::string>();
-      if (std::any_of(c.title.begin(), c.title.end(), [](unsigned char ch) { return ch < 0x20 || ch == 0x7f; })) {
+      if (has_control_characters(c.title)) {
         return ParamError{key, "title must be a string without control characters."};
       }
     } else if (key == "goals") {

@@ -27,12 +27,12 @@ std::optional<std::string> event_from_json(const nlohmann::json& j, ExperimentEv
 std::vector<ParamError> experiment_from_json(const nlohmann::json& j, Experiment& out);
 // The same from a document's text (a lesson file, a journal's record): the
 // first problem, its JSON's or its content's, or nullopt with `out` set.
+std::optional<std::string> experiment_from_text(std::string_view text, Experiment& out);
+
 // A challenge (sim/challenge.hpp) to and from JSON: {"title": ..., "goals":
 // [{"metric": a metric's name, "below" or "above": a number}, ...]}; the
 // error names the field at fault.
 nlohmann::json challenge_to_json(const Challenge& c);
 std::optional<ParamError> challenge_from_json(const nlohmann::json& j, Challenge& out);
-
-std::optional<std::string> experiment_from_text(std::string_view text, Experiment& out);
 
 }  // namespace usv::io

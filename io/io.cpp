@@ -263,11 +263,7 @@ json link_to_json(const Metrics& m) {
 // And, when the link is not ideal, what it did (docs/MODEL.md, section 14).
 void metrics_into(json::object_t& o, const Metrics& m) {
   for (const SummaryKey& k : summary_keys()) slot(o, k.key) = metric_value(*k.column, m, k.channel);
-  if (m.link) {
-    slot(o, "link") = link_to_json(m);
-  } else if (const auto it = o.find("link"); it != o.end()) {
-    o.erase(it);
-  }
+  if (m.link) slot(o, "link") = link_to_json(m);
 }
 
 void append_json_number(std::string& out, double v) {

@@ -62,14 +62,22 @@ json param_to_json(const Params& p, const ParamSpec& spec);
 // The parameter table, with `defaults` as each row's default.
 json schema_to_json(const Params& defaults = Params{});
 json metrics_to_json(const Metrics& m);
-// The same object written into `o`, reusing the keys already there: what a
-// stream writer that keeps its document between events calls.
+// The same object's keys written into `o` (an object that holds others: a
+// detail's, a comparison's).
 void metrics_into(json::object_t& o, const Metrics& m);
 // The same object as JSON text appended to `out`, its keys in the order
 // of a JSON object's (by name), every number as append_json_number writes
 // it: what metrics_to_json(m).dump() reads back as, number for number (a
 // stream event's metrics, 30 times a second a client).
 void append_metrics_json(std::string& out, const Metrics& m);
+// Whether `s` holds a control character (below 0x20, or DEL): a title or a
+// name shown as text on other screens holds none.
+inline bool has_control_characters(std::string_view s) {
+  for (const unsigned char c : s) {
+    if (c < 0x20 || c == 0x7f) return true;
+  }
+  return false;
+}
 // A number as JSON text: the shortest that reads back as the same double
 // (std::to_chars), a whole one with ".0" as nlohmann's dump writes it;
 // null when it is not finite.

@@ -34,7 +34,7 @@ void add_class_routes(http::Transport& http, const RouteContext& c) {
         if (!lesson) return send_error(res, lesson.error());
         r->setup = std::move(*lesson);
       }
-      answer(res, svc->classes().create(std::move(*r), Clock::now()), 201, [](const CreatedClass& created) {
+      answer(res, svc->classes().create(std::move(*r)), 201, [](const CreatedClass& created) {
         json a = class_json(created.view, true);
         a["token"] = created.token;  // only the teacher ever sees it
         a["join"] = "/?join=" + created.view.code;
@@ -113,11 +113,11 @@ void add_class_routes(http::Transport& http, const RouteContext& c) {
     with_body(req, res, false, [&](const json& body) {
       auto r = parse_join(body);
       if (!r) return send_error(res, r.error());
-      answer(res, svc->classes().join(*r, client_address(req, proxy), Clock::now()), 201, [svc](const Joined& j) {
+      answer(res, svc->classes().join(*r, client_address(req, proxy), Clock::now()), 201, [](const Joined& j) {
         json a = detail_json(j.session->view());
         if (!j.token.empty()) a["token"] = j.token;
         a["stream"] = "/api/sessions/" + j.session->id() + "/stream";
-        a["class"] = student_class_json(*svc->classes().of_session(j.session->id()));
+        a["class"] = student_class_json(j.student_view);
         a["student"] = j.student;
         a["name"] = j.name;
         return a;

@@ -81,7 +81,7 @@ bool Classes::allow_join(const std::string& client, double cost, Clock::time_poi
   return true;
 }
 
-Outcome<CreatedClass> Classes::create(NewClass r, Clock::time_point now) {
+Outcome<CreatedClass> Classes::create(NewClass r) {
   auto c = std::make_shared<Class>();
   c->title = std::move(r.title);
   c->study = std::move(r.study);
@@ -93,7 +93,6 @@ Outcome<CreatedClass> Classes::create(NewClass r, Clock::time_point now) {
   c->created = std::chrono::system_clock::now();
   const std::string token = random_hex(16);
   c->token_hash = token_hash(token);
-  (void)now;
   {
     std::lock_guard lock(m_);
     if (classes_.size() >= options_.max_classes) {
@@ -133,6 +132,25 @@ std::vector<Authorized> Classes::sessions_of(const Class& c) const {
   return out;
 }
 
+Params Classes::params_of(const Class& c) {
+  Params p = c.setup.params;
+  io::apply_json(c.pushed, p);  // each was checked against them when pushed
+  return p;
+}
+
+ClassView Classes::student_view(const Class& c, const std::string& session_id) const {
+  ClassView v;
+  v.id = c.id;
+  v.title = c.title;
+  v.study = c.study;
+  v.mode = c.mode;
+  v.challenge = c.challenge;
+  if (c.challenge) {
+    if (const auto s = service_.manager().find(session_id)) v.met = challenge_met(*c.challenge, s->tile(nullptr).metrics);
+  }
+  return v;
+}
+
 ClassView Classes::view_of(const Class& c, bool with_requested) const {
   ClassView v;
   v.id = c.id;
@@ -140,8 +158,7 @@ ClassView Classes::view_of(const Class& c, bool with_requested) const {
   v.title = c.title;
   v.study = c.study;
   v.mode = c.mode;
-  v.setup = c.setup;
-  io::apply_json(c.pushed, v.setup.params);
+  v.params = params_of(c);
   v.challenge = c.challenge;
   v.spotlight = c.spotlight;
   const ParamSpec* study = find_param(c.study);
@@ -186,7 +203,7 @@ Outcome<Joined> Classes::join(const JoinRequest& r, const std::string& client, C
   const Authorized a(s);
   // What the teacher pushed and spotlighted before this student came.
   if (!c->pushed.empty()) service_.patch_params(a, params_edit(c->pushed));
-  Student st{.id = "s" + std::to_string(c->students.size() + 1), .name = name, .session = s->id(),
+  Student st{.id = std::string("s").append(std::to_string(c->students.size() + 1)), .name = name, .session = s->id(),
              .joined = std::chrono::system_clock::now()};
   if (journal_ != nullptr) {
     const json doc = {{"id", st.id}, {"name", st.name}, {"session", st.session}, {"joined_ms", ms_of(st.joined)}};
@@ -201,8 +218,8 @@ Outcome<Joined> Classes::join(const JoinRequest& r, const std::string& client, C
     session_class_[s->id()] = c->id;
   }
   if (!c->spotlight.empty()) apply_spotlight(*c);
-  return Joined{.session = s, .student = st.id, .name = name, .class_id = c->id, .title = c->title, .mode = c->mode,
-                .challenge = c->challenge, .token = c->mode == ClassMode::kFree ? s->token() : ""};
+  return Joined{.session = s, .student = st.id, .name = name, .student_view = student_view(*c, s->id()),
+                .token = c->mode == ClassMode::kFree ? s->token() : ""};
 }
 
 Outcome<ClassView> Classes::of_session(const std::string& session_id) const {
@@ -216,16 +233,7 @@ Outcome<ClassView> Classes::of_session(const std::string& session_id) const {
   }
   if (!c) return Error::of(ErrorKind::kNotFound, "This session is in no class.");
   std::lock_guard lock(c->m);
-  ClassView v;  // what a student sees of the class: no code, no other student
-  v.id = c->id;
-  v.title = c->title;
-  v.study = c->study;
-  v.mode = c->mode;
-  v.challenge = c->challenge;
-  if (c->challenge) {
-    if (const auto s = service_.manager().find(session_id)) v.met = challenge_met(*c->challenge, s->view().metrics);
-  }
-  return v;
+  return student_view(*c, session_id);
 }
 
 Outcome<ClassView> Classes::view(const std::string& id, const std::string& token, bool with_requested) const {
@@ -254,8 +262,7 @@ Outcome<ClassView> Classes::push(const std::string& id, const std::string& token
   std::lock_guard lock((*c)->m);
   Class& cl = **c;
   // Checked against the class's setup first: a setting that cannot run there changes nothing.
-  Params p = cl.setup.params;
-  io::apply_json(cl.pushed, p);
+  Params p = params_of(cl);
   if (auto e = parameter_error(io::apply_json(values, p))) return *e;
   json pushed = cl.pushed;
   for (const auto& [key, value] : values.items()) pushed[key] = value;
@@ -377,9 +384,8 @@ std::size_t Classes::restore(std::vector<std::string>& notes) {
           if (!io::experiment_from_json(d.at("setup"), c->setup).empty()) throw std::runtime_error("its setup is invalid");
           c->pushed = d.at("pushed");
           if (!d.at("challenge").is_null()) {
-            auto ch = parse_challenge(d.at("challenge"));
-            if (!ch) throw std::runtime_error(ch.error().message);
-            c->challenge = std::move(*ch);
+            c->challenge.emplace();
+            if (auto why = io::challenge_from_json(d.at("challenge"), *c->challenge)) throw std::runtime_error(why->message);
           }
           c->spotlight = d.at("spotlight");
           c->created = std::chrono::system_clock::time_point(std::chrono::milliseconds(d.at("created_ms").get<std::int64_t>()));

@@ -65,7 +65,7 @@ struct StudentTile {
 struct ClassView {
   std::string id, code, title, study;
   ClassMode mode = ClassMode::kFree;
-  Experiment setup;  // with every pushed setting
+  Params params;  // the setup's, with every pushed setting
   std::optional<Challenge> challenge;
   std::string spotlight;  // a student's id, or empty
   std::vector<StudentTile> students;
@@ -74,9 +74,8 @@ struct ClassView {
 
 struct Joined {
   std::shared_ptr<Session> session;
-  std::string student, name, class_id, title;
-  ClassMode mode = ClassMode::kFree;
-  std::optional<Challenge> challenge;
+  std::string student, name;
+  ClassView student_view;  // the class as the student sees it (of_session)
   std::string token;  // the session's token in a free class; empty in a followed one
 };
 
@@ -103,7 +102,7 @@ class Classes {
   // restored), how many; `notes` says what was dropped.
   std::size_t restore(std::vector<std::string>& notes);
 
-  Outcome<CreatedClass> create(NewClass request, Clock::time_point now);
+  Outcome<CreatedClass> create(NewClass request);
   Outcome<Joined> join(const JoinRequest& request, const std::string& client, Clock::time_point now);
   // The student's class as that student sees it (its title and challenge),
   // from their session's id; not found when it is in no class.
@@ -145,6 +144,11 @@ class Classes {
   };
   Outcome<std::shared_ptr<Class>> find(const std::string& id, const std::string& token) const;
   ClassView view_of(const Class& c, bool with_requested = false) const;
+  // What a student sees of the class (no code, no other student), and
+  // whether the run of `session_id` meets its challenge.
+  ClassView student_view(const Class& c, const std::string& session_id) const;
+  // The class's setup's parameters with every pushed setting.
+  static Params params_of(const Class& c);
   std::optional<Error> keep(const Class& c);  // the class's own record, to the journal
   bool allow_join(const std::string& client, double cost, Clock::time_point now);
   // Every present student's session, authorized by the class.

@@ -120,10 +120,7 @@ std::optional<Error> plain_text(const json& v, const std::string& key, std::size
                            " bytes without control characters.";
   if (!v.is_string()) return Error::invalid(what, key);
   const std::string& s = v.get_ref<const std::string&>();
-  if (s.size() > most || (s.empty() && !may_be_empty)) return Error::invalid(what, key);
-  for (const unsigned char c : s) {
-    if (c < 0x20 || c == 0x7f) return Error::invalid(what, key);
-  }
+  if (s.size() > most || (s.empty() && !may_be_empty) || io::has_control_characters(s)) return Error::invalid(what, key);
   out = s;
   return std::nullopt;
 }

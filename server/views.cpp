@@ -37,8 +37,9 @@ json pending_json(const Params& in_force, const Params& requested) {
 using io::as_object;
 using io::slot;
 
-void erase_key(json::object_t& o, std::string_view key) {
-  if (const auto it = o.find(key); it != o.end()) o.erase(it);
+// The latest note the run reached.
+json note_json(const NoteView& n) {
+  return {{"index", n.index}, {"k", n.k}, {"title", n.title}, {"text", n.text}, {"pause", n.pause}};
 }
 
 // The comparison lane's state into `j`, or null when there is none.
@@ -54,7 +55,6 @@ void comparison_into(json& j, const SessionStatusView& v) {
   slot(o, "from_k") = c.from_k;
   io::metrics_into(as_object(slot(o, "metrics")), c.metrics);
   if (c.status == RunStatus::kDiverged) io::set_string(slot(o, "reason"), c.reason);
-  else erase_key(o, "reason");
 }
 
 json comparison_json(const SessionStatusView& v) {
@@ -80,14 +80,8 @@ void status_into(json::object_t& o, const std::string& id, const std::string& la
   slot(o, "time_scale") = v.time_scale;
   slot(o, "t") = v.t;
   if (v.status == SessionStatus::kDiverged) io::set_string(slot(o, "reason"), v.reason);
-  else erase_key(o, "reason");
-  if (v.note.index >= 0) {
-    slot(o, "note") = {{"index", v.note.index}, {"k", v.note.k}, {"title", v.note.title}, {"text", v.note.text}, {"pause", v.note.pause}};
-  } else {
-    erase_key(o, "note");
-  }
+  if (v.note.index >= 0) slot(o, "note") = note_json(v.note);
   if (v.script_left > 0) slot(o, "script_left") = v.script_left;
-  else erase_key(o, "script_left");
 }
 
 }  // namespace
@@ -131,18 +125,14 @@ json detail_json(const SessionView& v) {
 
 namespace {
 
-// Column c of the rows as the array `key`; a row that `has` marks absent is
-// null. Written over the array already there.
+// Column c of the rows as the array `key`; a row that `has` marks absent is null.
 void column_into(json::object_t& samples, const std::string& key, const std::vector<StreamRow>& rows, std::size_t c,
                  const std::vector<char>* has = nullptr) {
-  json& col = slot(samples, key);
-  if (!col.is_array()) col = json::array();
-  json::array_t& a = *col.get_ptr<json::array_t*>();
-  a.resize(rows.size());
+  json::array_t a(rows.size());
   for (std::size_t i = 0; i < rows.size(); ++i) {
     if (has == nullptr || (*has)[i]) a[i] = rows[i][c];
-    else a[i] = nullptr;
   }
+  samples[key] = std::move(a);
 }
 
 // The rows' streamed columns as arrays, each named with `prefix`.
@@ -161,7 +151,6 @@ void stream_event_into(json::object_t& o, const std::string& id, const std::stri
   progress_into(o, b);
   comparison_into(slot(o, "comparison"), b);
   if (b.skipped > 0) slot(o, "skipped") = b.skipped;
-  else erase_key(o, "skipped");
 }
 
 // The samples of an event as a JSON object (stream_event_json's: the
@@ -270,7 +259,6 @@ const std::string& StreamEventWriter::write(std::string& t, const std::string& i
   const auto dumped = [](const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); };
   if (id != id_ || id_json_.empty()) id_ = id, id_json_ = dumped(id);
   if (label != label_ || label_json_.empty()) label_ = label, label_json_ = dumped(label);
-  t.clear();
   t.reserve(last_size_ + last_size_ / 8 + 64);
   // The event's id is the stream position of its last row: a client that
   // reconnects with it (Last-Event-ID) continues with the next sample.
@@ -287,7 +275,7 @@ const std::string& StreamEventWriter::write(std::string& t, const std::string& i
   if (b.note.index >= 0) {
     if (b.note.index != note_index_) {
       note_index_ = b.note.index;
-      note_json_ = dumped({{"index", b.note.index}, {"k", b.note.k}, {"title", b.note.title}, {"text", b.note.text}, {"pause", b.note.pause}});
+      note_json_ = dumped(note_json(b.note));
     }
     t.append(",\"note\":").append(note_json_);
   }
@@ -369,7 +357,7 @@ json class_json(const ClassView& v, bool with_students) {
   if (with_students) return json::parse(class_view_text(v));
   json j = student_class_json(v);
   j["code"] = v.code;
-  j["params"] = io::params_to_json(v.setup.params);
+  j["params"] = io::params_to_json(v.params);
   j["spotlight"] = v.spotlight.empty() ? json(nullptr) : json(v.spotlight);
   j["size"] = v.students.size();
   return j;
@@ -415,21 +403,21 @@ std::string class_results_csv(const ClassView& v) {
   for (const ParamSpec& spec : param_table()) {
     if (&spec == keys.front()) continue;
     for (const StudentTile& t : v.students) {
-      if (t.present && spec.get(t.requested) != spec.get(v.setup.params)) {
+      if (t.present && spec.get(t.requested) != spec.get(v.params)) {
         keys.push_back(&spec);
         break;
       }
     }
   }
-  std::vector<std::pair<std::string, std::size_t>> metrics;  // name (a per-channel one with its suffix)
+  std::vector<std::string> metrics;  // a per-channel one's name with its channel's suffix
   for (const MetricColumn& c : kMetricColumns) {
     if (!c.in_sweep || c.source != MetricSource::kMetrics) continue;
-    if (!c.per_channel) metrics.emplace_back(std::string(c.name), 0);
-    else for (const MetricChannel& ch : kMetricChannels) metrics.emplace_back(std::string(c.name) + "_" + std::string(ch.suffix), 0);
+    if (!c.per_channel) metrics.emplace_back(c.name);
+    else for (const MetricChannel& ch : kMetricChannels) metrics.push_back(std::string(c.name) + "_" + std::string(ch.suffix));
   }
   std::string out = "student,name,present,status,t";
   for (const ParamSpec* k : keys) out.append(",").append(k->key);
-  for (const auto& m : metrics) out.append(",").append(m.first);
+  for (const std::string& m : metrics) out.append(",").append(m);
   out += ",met\n";
   for (const StudentTile& t : v.students) {
     out += csv_field(t.id) + "," + csv_field(t.name) + "," + (t.present ? "true" : "false") + ",";
@@ -439,9 +427,9 @@ std::string class_results_csv(const ClassView& v) {
       out += ',';
       if (t.present) out += format_number(k->get(t.requested));
     }
-    for (const auto& m : metrics) {
+    for (const std::string& m : metrics) {
       out += ',';
-      if (t.present) out += format_number(*metric_value(m.first, t.run.metrics));
+      if (t.present) out += format_number(*metric_value(m, t.run.metrics));
     }
     out += std::string(",") + (t.present && t.met ? "true" : "false") + "\n";
   }

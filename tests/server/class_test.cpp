@@ -41,7 +41,7 @@ class ClassTest : public ::testing::Test {
   CreatedClass create(const json& body) {
     auto r = parse_new_class(body, service.options().defaults);
     EXPECT_TRUE(r) << (r ? "" : r.error().message);
-    auto c = service.classes().create(std::move(*r), t0);
+    auto c = service.classes().create(std::move(*r));
     EXPECT_TRUE(c) << (c ? "" : c.error().message);
     return *c;
   }
@@ -215,7 +215,7 @@ TEST(ClassJoins, AreLimitedPerClientAndAWrongCodeCostsMore) {
   o.classes.join_per_s = 1;
   Service service(o);
   auto r = parse_new_class({{"title", "T"}}, o.defaults);
-  const auto c = service.classes().create(std::move(*r), Clock::now());
+  const auto c = service.classes().create(std::move(*r));
   ASSERT_TRUE(c);
   const Clock::time_point t = Clock::now();
   Classes& cl = service.classes();
@@ -357,7 +357,7 @@ TEST(ClassJournal, AClassComesBackAfterARestartWithItsStudentsTokenAndSettings) 
                               {"mode", "follow"},
                               {"challenge", {{"goals", {{{"metric", "rms_heading_error"}, {"below", 1}}}}}}},
                              first.options().defaults);
-    c = *first.classes().create(std::move(*r), Clock::now());
+    c = *first.classes().create(std::move(*r));
     session = (*first.classes().join({c.view.code, "Ada"}, "10.0.0.1", Clock::now())).session->id();
     ASSERT_TRUE(first.classes().push(c.view.id, c.token, {{"chi", 0.04}}));
     first.stop();
@@ -373,7 +373,7 @@ TEST(ClassJournal, AClassComesBackAfterARestartWithItsStudentsTokenAndSettings) 
   EXPECT_EQ(v->students[0].name, "Ada");
   EXPECT_TRUE(v->students[0].present);
   EXPECT_EQ(v->students[0].session, session);
-  EXPECT_EQ(v->setup.params.chi, 0.04);
+  EXPECT_EQ(v->params.chi, 0.04);
   const auto later = second.classes().join({c.view.code, "Bo"}, "10.0.0.1", Clock::now());
   ASSERT_TRUE(later);
   EXPECT_EQ(later->student, "s2");
