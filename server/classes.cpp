@@ -139,12 +139,8 @@ Params Classes::params_of(const Class& c) {
 }
 
 ClassView Classes::student_view(const Class& c, const std::string& session_id) const {
-  ClassView v;
-  v.id = c.id;
-  v.title = c.title;
-  v.study = c.study;
-  v.mode = c.mode;
-  v.challenge = c.challenge;
+  ClassView v{.id = c.id, .code = "", .title = c.title, .study = c.study, .mode = c.mode, .params = {},
+              .challenge = c.challenge, .spotlight = "", .students = {}, .met = std::nullopt};
   if (c.challenge) {
     if (const auto s = service_.manager().find(session_id)) v.met = challenge_met(*c.challenge, s->tile(nullptr).metrics);
   }
@@ -152,15 +148,8 @@ ClassView Classes::student_view(const Class& c, const std::string& session_id) c
 }
 
 ClassView Classes::view_of(const Class& c, bool with_requested) const {
-  ClassView v;
-  v.id = c.id;
-  v.code = c.code;
-  v.title = c.title;
-  v.study = c.study;
-  v.mode = c.mode;
-  v.params = params_of(c);
-  v.challenge = c.challenge;
-  v.spotlight = c.spotlight;
+  ClassView v{.id = c.id, .code = c.code, .title = c.title, .study = c.study, .mode = c.mode, .params = params_of(c),
+              .challenge = c.challenge, .spotlight = c.spotlight, .students = {}, .met = std::nullopt};
   const ParamSpec* study = find_param(c.study);
   v.students.reserve(c.students.size());
   for (const Student& s : c.students) {
