@@ -2,7 +2,7 @@
 // trade-off map (POST /api/sweeps, progress over SSE). Both run on the server
 // beside the live session and leave it alone until a point is clicked.
 import { downloadText, downloadUrl } from './download.js';
-import { $ } from './store.js';
+import { $, refusal } from './store.js';
 import { color } from './colors.js';
 
 // ---- reproduce the paper ----
@@ -329,7 +329,7 @@ export function initBatchViews(ctx) {
     const axes = [axis('')];
     if ($('sw-grid').checked) axes.push(axis('2'));
     const r = await api('POST', '/api/sweeps', { ...state.params, axes });
-    if (!r.ok) { $('sw-error').textContent = (r.json && r.json.error) || `HTTP ${r.status}`; return; }
+    if (!r.ok) { $('sw-error').textContent = refusal(r); return; }
     Object.assign(sweep, { id: r.json.id, token: r.json.token, columns: r.json.columns, total: r.json.total, done: 0,
       rows: new Array(r.json.total).fill(null), status: r.json.status, axes, current: null, finished: false, drawnAt: null });
     $('sw-csv').href = `/api/sweeps/${sweep.id}?format=csv`;

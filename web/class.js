@@ -9,33 +9,20 @@
 import { qrcode } from './node_modules/qrcode-generator/dist/qrcode.mjs';
 import { color } from './colors.js';
 import { downloadBlob } from './download.js';
-import { classTokenKey } from './classroom.js';
+import { challengeText, classTokenKey } from './classroom.js';
+import { $, api, banner, refusal } from './store.js';
 
-const $ = (id) => document.getElementById(id);
 const POLL_MS = 500;  // the view is fetched twice a second
 const id = location.hash.slice(1);
 const token = localStorage.getItem(classTokenKey(id));
 const view = { cls: null, schema: null, sweep: null, chart: null, tiles: new Map() };
 
-function banner(text) {
-  $('banner').hidden = !text;
-  $('banner').textContent = text;
-}
-
-async function call(method, path, body) {
-  const headers = { Authorization: `Bearer ${token}` };
-  if (body !== undefined) headers['Content-Type'] = 'application/json';
-  const r = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
-  const text = await r.text();
-  let json = null;
-  try { json = text ? JSON.parse(text) : null; } catch { /* not JSON */ }
-  return { ok: r.ok, status: r.status, json };
-}
+// The class's API, with its token.
+const call = (method, path, body) => api(method, path, body, token);
 
 function say(r, done) {
   if (r.ok) { $('cls-status').textContent = done; if (r.json && r.json.students) show(r.json); return; }
-  const why = r.json && (r.json.error || (r.json.errors && r.json.errors.map((e) => e.message).join(' ')));
-  $('cls-status').textContent = `Refused: ${why || `HTTP ${r.status}`}`;
+  $('cls-status').textContent = `Refused: ${refusal(r)}`;
 }
 
 // ---- the header: code, link, QR ----
@@ -151,12 +138,6 @@ function showBoard(cls) {
   if (!cls.challenge) board.replaceChildren(Object.assign(document.createElement('li'), { textContent: 'Set a challenge first.' }));
 }
 
-function describeChallenge(ch) {
-  if (!ch) return 'No challenge.';
-  const goals = ch.goals.map((g) => `${g.metric} ${'below' in g ? '<' : '>'} ${'below' in g ? g.below : g.above}`).join(' and ');
-  return `Challenge${ch.title ? ` “${ch.title}”` : ''}: ${goals}.`;
-}
-
 // ---- the trade-off map ----
 function drawMap(cls) {
   const el = $('class-map');
@@ -188,7 +169,7 @@ async function runSweep() {
   const axis = { key: cls.study, start: Number($('map-from').value), stop: Number($('map-to').value), count: 12, spacing: 'log' };
   $('map-status').textContent = 'sweeping…';
   const r = await call('POST', '/api/sweeps', { ...cls.params, axes: [axis] });
-  if (!r.ok) { $('map-status').textContent = `refused: ${(r.json && r.json.error) || JSON.stringify(r.json)}`; return; }
+  if (!r.ok) { $('map-status').textContent = `refused: ${refusal(r)}`; return; }
   const job = r.json.id;
   for (;;) {
     await new Promise((res) => setTimeout(res, 300));
@@ -219,7 +200,7 @@ function show(cls) {
     $('cls-push-key').value = cls.study;
   }
   $('class-size').textContent = String(cls.students.length);
-  $('cls-challenge').textContent = describeChallenge(cls.challenge);
+  $('cls-challenge').textContent = challengeText(cls.challenge) || 'No challenge.';
   $('cls-unspot').disabled = !cls.spotlight;
   showTiles(cls);
   showBoard(cls);

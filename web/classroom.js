@@ -4,7 +4,7 @@
 // joins with a code (typed here, or from the link ?join=CODE) and gets a
 // session of their own, with a line that names the class and says whether
 // their run meets its challenge.
-import { $, state, api, banner } from './store.js';
+import { $, state, api, refusal } from './store.js';
 import { nonDefaultParams } from './controls.js';
 
 export const classTokenKey = (id) => `usv-class-token-${id}`;
@@ -13,10 +13,11 @@ const normalized = (code) => code.replace(/[\s-]/g, '').toUpperCase();
 const joinedKey = (code) => `usv-joined-${normalized(code)}`;
 const CLASS_POLL_MS = 2000;
 
-function describe(ch) {
+// A challenge in words ('' for none): "Challenge “title”: rms_heading_error < 0.01 and ...".
+export function challengeText(ch) {
   if (!ch) return '';
   const goals = ch.goals.map((g) => `${g.metric} ${'below' in g ? '<' : '>'} ${'below' in g ? g.below : g.above}`).join(' and ');
-  return ` Challenge${ch.title ? ` “${ch.title}”` : ''}: ${goals}.`;
+  return `Challenge${ch.title ? ` “${ch.title}”` : ''}: ${goals}.`;
 }
 
 // The student's line: the class, their name, the challenge and whether they meet it.
@@ -27,7 +28,7 @@ async function showClassLine(id, name) {
     if (!r.ok) { line.hidden = true; return; }
     const c = r.json;
     line.hidden = false;
-    line.textContent = `Class “${c.title}”: you are ${name}.${describe(c.challenge)}${c.challenge ? (c.met ? ' Your run meets it.' : ' Not met yet.') : ''}`;
+    line.textContent = `Class “${c.title}”: you are ${name}.${c.challenge ? ` ${challengeText(c.challenge)}` : ''}${c.challenge ? (c.met ? ' Your run meets it.' : ' Not met yet.') : ''}`;
     line.dataset.met = String(!!c.met);
   } catch { /* the stream says when the server is gone */ }
   setTimeout(() => showClassLine(id, name), CLASS_POLL_MS);
@@ -56,7 +57,7 @@ export async function joinClass(code) {
       e.preventDefault();
       const typed = $('join-code-input').value.trim();
       const r = await api('POST', '/api/join', { code: typed, name: $('join-name').value });
-      if (!r.ok) { $('join-error').textContent = (r.json && r.json.error) || `HTTP ${r.status}`; return; }
+      if (!r.ok) { $('join-error').textContent = refusal(r); return; }
       $('join-form').removeEventListener('submit', submit);
       dialog.hidden = true;
       sessionStorage.setItem(joinedKey(typed), JSON.stringify({ id: r.json.id, token: r.json.token || null, name: r.json.name }));
@@ -86,8 +87,7 @@ export function wireClassroom() {
     }
     const r = await api('POST', '/api/classes', body);
     if (!r.ok) {
-      const why = r.json && (r.json.error || (r.json.errors && r.json.errors.map((x) => x.message).join(' ')));
-      $('class-status').textContent = `The class was refused: ${why || `HTTP ${r.status}`}`;
+      $('class-status').textContent = `The class was refused: ${refusal(r)}`;
       return;
     }
     localStorage.setItem(classTokenKey(r.json.id), r.json.token);

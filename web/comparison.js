@@ -1,7 +1,7 @@
 // The comparison panel: a second ship beside the main one (the same run
 // with some parameters overridden), its status, and the table of both
 // ships' metrics and their difference, built from the schema's metric table.
-import { $, state, api, applyAnswer, onAnswer, onStreamEvent } from './store.js';
+import { $, state, api, applyAnswer, onAnswer, onStreamEvent, refusal } from './store.js';
 import { updateUrl } from './controls.js';
 
 // The comparison table's rows from the schema's metric table (one per
@@ -71,7 +71,7 @@ export async function setComparison(method, body) {
   $('cmp-error').textContent = '';
   const r = await api(method, `/api/sessions/${state.id}/comparison`, body);
   if (!r.ok) {
-    $('cmp-error').textContent = (r.json && r.json.error) || `HTTP ${r.status}`;
+    $('cmp-error').textContent = refusal(r);
     return r;
   }
   if (method === 'DELETE') showComparison(null);
@@ -97,7 +97,7 @@ export function wireComparison() {
   $('cmp-swap').addEventListener('click', async () => {
     $('cmp-error').textContent = '';
     const r = await api('POST', `/api/sessions/${state.id}/comparison/swap`, {});
-    if (!r.ok) { $('cmp-error').textContent = (r.json && r.json.error) || `HTTP ${r.status}`; return; }
+    if (!r.ok) { $('cmp-error').textContent = refusal(r); return; }
     state.buffer.swapUpTo(r.json.t);  // the samples held so far; later ones arrive swapped
     applyAnswer(r.json);
     state.dirty = true;

@@ -2,7 +2,7 @@
 // replayed as a new session, this session's own experiment downloaded, and
 // the latest note the run reached (followers see the same one at the same
 // moment).
-import { $, state, api, applyAnswer, onAnswer, onStreamEvent } from './store.js';
+import { $, state, api, applyAnswer, onAnswer, onStreamEvent, refusal } from './store.js';
 import { adoptSession, control, openStream } from './session.js';
 import { downloadText as download } from './download.js';
 
@@ -21,7 +21,7 @@ async function startExperiment(experiment, name) {
   $('experiment-status').textContent = '';
   const r = await api('POST', '/api/sessions', { experiment, label: 'dashboard' });
   if (!r.ok) {
-    $('experiment-status').textContent = `${name} was refused: ${(r.json && r.json.error) || `HTTP ${r.status}`}`;
+    $('experiment-status').textContent = `${name} was refused: ${refusal(r)}`;
     return false;
   }
   const old = { id: state.id, token: state.token };
@@ -65,7 +65,7 @@ export async function wireExperiments() {
     if (!title) { $('experiment-status').textContent = 'A note needs a title.'; return; }
     const r = await api('POST', `/api/sessions/${state.id}/notes`,
       { title, text: $('note-new-text').value, pause: $('note-new-pause').checked });
-    if (!r.ok) { $('experiment-status').textContent = `The note was refused: ${(r.json && r.json.error) || `HTTP ${r.status}`}`; return; }
+    if (!r.ok) { $('experiment-status').textContent = `The note was refused: ${refusal(r)}`; return; }
     applyAnswer(r.json);
     $('note-new-title').value = '';
     $('note-new-text').value = '';

@@ -2,7 +2,7 @@
 // events into the sample buffer and the panels, its controls (pause, step,
 // reset, speed), and a reconnection that starts again with the same setup
 // when the server lost it.
-import { $, state, api, applyAnswer, applyStreamEvent, banner } from './store.js';
+import { $, state, api, applyAnswer, applyStreamEvent, banner, refusal } from './store.js';
 import { nonDefaultParams } from './controls.js';
 
 const KEEP_SECONDS = 60;
@@ -25,7 +25,7 @@ export async function createSession(params) {
       banner(`The link's parameters were refused (${r.json.error}); using the defaults.`);
       return createSession({});
     }
-    throw new Error((r.json && r.json.error) || `HTTP ${r.status}`);
+    throw new Error(refusal(r));
   }
   adoptSession(r.json);
 }
@@ -38,7 +38,7 @@ export async function refreshSession() {
 export async function control(body) {
   const r = await api('POST', `/api/sessions/${state.id}/control`, body);
   if (r.ok) applyAnswer(r.json);
-  else banner((r.json && r.json.error) || `HTTP ${r.status}`);
+  else banner(refusal(r));
   return r;
 }
 

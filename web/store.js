@@ -41,15 +41,20 @@ export const state = {
 };
 Object.seal(state);  // a field not declared above is a mistake
 
-export async function api(method, path, body) {
+// A request to the API: its answer's status and JSON. `token`: the bearer
+// token to send (by default the page's session's, on a change).
+export async function api(method, path, body, token = method !== 'GET' ? state.token : null) {
   const headers = { 'Content-Type': 'application/json' };
-  if (state.token && method !== 'GET') headers.Authorization = `Bearer ${state.token}`;
+  if (token) headers.Authorization = `Bearer ${token}`;
   const res = await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
   const text = await res.text();
   let json = null;
   try { json = text ? JSON.parse(text) : null; } catch { json = null; }
   return { ok: res.ok, status: res.status, json };
 }
+
+// Why the server refused a request (api's answer), in its words.
+export const refusal = (r) => (r.json && r.json.error) || `HTTP ${r.status}`;
 
 export function banner(text) {
   const b = $('banner');
