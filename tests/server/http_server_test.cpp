@@ -94,11 +94,15 @@ TEST(HttpServerTest, AStreamCarriesTheReceiversValuesWhileTheLinkIsOn) {
   const Created c = create_session(s, R"({"delay_tau": 5})");
   SseReader reader(s, "/api/sessions/" + c.id + "/stream?samples_per_s=1000");
   SseReader::Event ev;
-  // An event of consecutive samples (the first one brings the history before
-  // the stream opened, thinned; a slow build may thin more of them).
+  // An event of consecutive samples with more than five pairs five apart
+  // past k = 0 (the first one brings the history before the stream opened,
+  // thinned; a slow build may thin more of them; one that starts at k = 0
+  // needs twelve samples for six such pairs).
   ASSERT_TRUE(reader.wait_for([](const json& e) {
     const json& k = e["samples"]["k"];
-    return k.size() > 10 && k.back().get<long long>() - k.front().get<long long>() == static_cast<long long>(k.size()) - 1;
+    if (k.size() < 12) return false;
+    const long long first = k.front().get<long long>();
+    return k.back().get<long long>() - first == static_cast<long long>(k.size()) - 1;
   }, 10000ms, &ev));
   const json& smp = ev.data["samples"];
   EXPECT_EQ(smp.size(), kStreamColumnCount + 1 + kLinkColumns.size());
