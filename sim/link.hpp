@@ -86,7 +86,7 @@ class LinkChannel {
 
  private:
   struct Message {
-    long long seq;     // send order (-1 once taken)
+    long long seq;     // send order
     long long arrive;  // sample of arrival
     double value;
   };
@@ -97,7 +97,11 @@ class LinkChannel {
   }
   void send(long long k, double q, int message_bits);
   void receive(long long k);
-  void take(long long seq, double value);
+  void take(long long seq, double value) {
+    held_ = value;
+    held_seq_ = seq;
+    ++stats_.delivered;
+  }
   void observe(double q);
 
   LinkSettings s_;
@@ -109,27 +113,33 @@ class LinkChannel {
   double last_sent_ = 0, held_ = 0;
   long long held_seq_ = -1, next_seq_ = 0;
   long long since_agreed_ = 0;
-  std::vector<Message> in_flight_;  // in send order; [0, head_) taken, and taken ones have seq -1
+  // On their way, [head_, end): ordered by arrival, then by send order (a
+  // message goes in behind every one that arrives no later), so that the
+  // receiver takes them from the front; [0, head_) taken.
+  std::vector<Message> in_flight_;
   std::size_t head_ = 0;
-  long long next_arrival_ = kNever;  // the earliest arrival on its way
+  long long next_arrival_ = kNever;  // the front's arrival
   static constexpr long long kNever = 1LL << 62;
   LinkStats stats_;
 };
 
-// Inline: it runs three times a sample in the loop's hot path; the rare
-// parts (a message, an arrival) are out of line.
+// Inline, with what it calls: it runs three times a sample in the loop's
+// hot path.
 inline double LinkChannel::step(long long k, double q, int message_bits, double dt) {
   // The sender: a message when its value differs from the last one it sent,
   // if the bucket (refilled first) holds its bits.
-  if (s_.budget > 0) {
+  const bool bucket = s_.budget > 0;
+  if (bucket) {
     if (message_bits != bits_) resize_bucket(message_bits);  // the step changed: the depth with it
     tokens_ = std::min(depth_, tokens_ + s_.budget * dt);
   }
   if (q != last_sent_) {
-    if (s_.budget > 0 && tokens_ < message_bits) {
+    if (!bucket) {
+      send(k, q, message_bits);
+    } else if (tokens_ < message_bits) {
       ++stats_.not_sent_budget;  // tried again at the next sample
     } else {
-      if (s_.budget > 0) tokens_ -= message_bits;
+      tokens_ -= message_bits;
       send(k, q, message_bits);
     }
   }
@@ -138,15 +148,80 @@ inline double LinkChannel::step(long long k, double q, int message_bits, double 
   return held_;
 }
 
-// How far the receiver is from the sender's value now, and for how long.
-inline void LinkChannel::observe(double q) {
-  ++stats_.samples;
-  if (held_ == q) {  // they agree: a gap and an age of 0 add nothing
-    since_agreed_ = 0;
+// Inline too (Q(tau) sends at most samples); the draws, in this order: the
+// burst chain's step (or one loss draw), then the jitter.
+inline void LinkChannel::send(long long k, double q, int message_bits) {
+  last_sent_ = q;
+  ++stats_.sent;
+  stats_.bits_sent += message_bits;
+  bool lost = false;
+  if (p_bg_ > 0) {  // bursts on (burst > 1 and loss > 0)
+    const double u = rng_.uniform();
+    bad_ = bad_ ? !(u < p_bg_) : (u < p_gb_);
+    lost = bad_;
+  } else if (s_.loss > 0) {
+    lost = rng_.uniform() < s_.loss;
+  }
+  const long long seq = next_seq_++;
+  if (lost) {
+    ++stats_.lost;
     return;
   }
+  long long d = s_.delay;
+  // u (jitter + 1) >= 0: truncation is its floor.
+  if (s_.jitter > 0) d += static_cast<long long>(rng_.uniform() * static_cast<double>(s_.jitter + 1));
+  if (d == 0 && head_ == in_flight_.size()) {  // nothing on its way: taken at once
+    take(seq, q);
+    return;
+  }
+  // In behind every message that arrives no later (with jitter, a few may
+  // arrive after it; without, none).
+  const long long arrive = k + d;
+  in_flight_.push_back({seq, arrive, q});
+  std::size_t i = in_flight_.size() - 1;
+  for (; i > head_ && in_flight_[i - 1].arrive > arrive; --i) in_flight_[i] = in_flight_[i - 1];
+  in_flight_[i] = {seq, arrive, q};
+  next_arrival_ = in_flight_[head_].arrive;
+}
+
+// The receiver: every message that has arrived, in send order (they are at
+// the front, and all arrive at this sample: the receiver runs at every
+// sample one is due); it holds the newest-sent, and one older than the one
+// it holds is stale.
+inline void LinkChannel::receive(long long k) {
+  const std::size_t n = in_flight_.size();
+  std::size_t i = head_;
+  for (; i < n && in_flight_[i].arrive <= k; ++i) {
+    const Message& m = in_flight_[i];
+    if (m.seq < held_seq_) {
+      ++stats_.stale;
+    } else {
+      take(m.seq, m.value);
+    }
+  }
+  head_ = i;
+  if (head_ == n) {
+    in_flight_.clear();
+    head_ = 0;
+    next_arrival_ = kNever;
+    return;
+  }
+  next_arrival_ = in_flight_[head_].arrive;
+  // The taken front goes now and then (amortized: no shifting per sample).
+  if (head_ >= 64 && 2 * head_ >= n) {
+    in_flight_.erase(in_flight_.begin(), in_flight_.begin() + static_cast<std::ptrdiff_t>(head_));
+    head_ = 0;
+  }
+}
+
+// How far the receiver is from the sender's value now, and for how long.
+// Without branches (whether they agree changes from sample to sample): when
+// they agree the gap and the age are 0, which add nothing to the sums and
+// cannot raise the maxima.
+inline void LinkChannel::observe(double q) {
+  ++stats_.samples;
   const double gap = std::fabs(held_ - q);
-  ++since_agreed_;
+  since_agreed_ = (since_agreed_ + 1) * static_cast<long long>(gap != 0);
   stats_.sum_abs_gap += gap;
   stats_.max_abs_gap = std::max(stats_.max_abs_gap, gap);
   stats_.sum_age += since_agreed_;

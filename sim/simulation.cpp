@@ -171,8 +171,10 @@ void Simulation::fields(Archive& ar) {
 namespace {
 // What a snapshot's bytes start with: a tag, a version and the sizes of the
 // records it copies whole, so that another build's bytes are refused.
+// Version 2: a link's messages on their way are kept in order of arrival
+// (version 1 kept them in send order, taken ones marked).
 struct SnapshotHeader {
-  char tag[8] = {'U', 'S', 'V', 'S', 'N', 'A', 'P', '1'};
+  char tag[8] = {'U', 'S', 'V', 'S', 'N', 'A', 'P', '2'};
   std::uint32_t sizes[5] = {sizeof(Params), sizeof(Sample), sizeof(Metrics), sizeof(LinkStats), sizeof(double)};
 };
 }  // namespace
@@ -214,7 +216,8 @@ void Simulation::start_link(std::size_t c, double q) {
 
 // The value channel c's receiver holds at this sample, given the sender's q
 // (section 14): the first sample starts the channel.
-double Simulation::link_step(std::size_t c, double q) {
+// Inline: with c a constant, each channel's fields are at fixed offsets.
+[[gnu::always_inline]] inline double Simulation::link_step(std::size_t c, double q) {
   if (sample_.k == 0) {
     start_link(c, q);
     return q;
@@ -275,8 +278,19 @@ void Simulation::apply_live(const Params& params) {
   link_on_ = on;
 }
 
-// Fills the sample's controller values from its integrated states at t_k.
+// Fills the sample's controller values from its integrated states at t_k:
+// one instantiation with the link and one without, so that the ideal link
+// runs none of the link's code (and keeps its registers).
 void Simulation::compute_sample() {
+  if (link_on_) {
+    compute_sample_with<true>();
+  } else {
+    compute_sample_with<false>();
+  }
+}
+
+template <bool kLink>
+void Simulation::compute_sample_with() {
   Sample& s = sample_;
   const Params& p = params_;
   s.t = static_cast<double>(s.k) * p.dt;
@@ -300,8 +314,8 @@ void Simulation::compute_sample() {
   //    (section 14; the quantized values themselves on the ideal link).
   s.q_psi = quantize(s.psi, p.chi_psi);
   s.q_r = quantize(s.r, p.chi_r);
-  s.rx_psi = link_on_ ? link_step(0, s.q_psi) : s.q_psi;
-  s.rx_r = link_on_ ? link_step(1, s.q_r) : s.q_r;
+  s.rx_psi = kLink ? link_step(0, s.q_psi) : s.q_psi;
+  s.rx_r = kLink ? link_step(1, s.q_r) : s.q_r;
 
   // 2. Control (eqs. 13-18) on the quantized states, and beside it the
   //    auxiliary design (eqs. 4-12) on the true states.
@@ -324,7 +338,7 @@ void Simulation::compute_sample() {
   // 3. Quantize the input (eq. 3); the ship's receiver (section 14), then
   //    the actuator's optional limits (section 8).
   s.q_tau = quantize(s.tau, p.chi_tau);
-  s.rx_tau = link_on_ ? link_step(2, s.q_tau) : s.q_tau;
+  s.rx_tau = kLink ? link_step(2, s.q_tau) : s.q_tau;
   if (servo_on()) {
     // The servo (section 15): the command saturated, the rudder its state.
     delta_c_ = saturate(s.rx_tau);
@@ -334,7 +348,7 @@ void Simulation::compute_sample() {
   }
   // The observer's input stays the controller's side: with a link, its own
   // Q(tau) through the same limits (on the ideal link that is u).
-  uc_ = !link_on_ ? s.u : servo_on() ? saturate(s.q_tau) : actuate(s.q_tau, uc_prev_);
+  uc_ = !kLink ? s.u : servo_on() ? saturate(s.q_tau) : actuate(s.q_tau, uc_prev_);
 
   // Held over the period: the ESO is fed b tau (or b Q(tau), option
   // eso_input), its shadow b tau_bar (eqs. 17, 11).

@@ -66,6 +66,8 @@ class Simulation {
 
  private:
   void compute_sample();
+  template <bool kLink>
+  void compute_sample_with();
   void derive_constants();
   template <class Archive>
   void fields(Archive& ar);
