@@ -138,8 +138,17 @@ gtest_discover_tests(render_service_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS
 find_program(NODE_EXECUTABLE node)
 if(NODE_EXECUTABLE AND EXISTS /usr/bin/chromium AND EXISTS ${PROJECT_SOURCE_DIR}/web/node_modules/playwright-core)
   add_test(NAME web.dashboard COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/)
-  set_tests_properties(web.dashboard PROPERTIES LABELS web TIMEOUT 300
+  # COST: the longest test (some 160 s) starts first, beside the others,
+  # instead of alone after them.
+  set_tests_properties(web.dashboard PROPERTIES LABELS web TIMEOUT 300 COST 1000
     ENVIRONMENT "USV_SERVER=$<TARGET_FILE:usv-server>;USV_SNAPSHOT=$<TARGET_FILE:usv-snapshot>;USV_WEB=${PROJECT_SOURCE_DIR}/web;USV_ARTIFACTS=${PROJECT_SOURCE_DIR}/test-artifacts")
 else()
   message(WARNING "web.dashboard test skipped: needs node, /usr/bin/chromium and web/node_modules (run ./scripts/test)")
 endif()
+
+# What the sanitizer runs of ./scripts/test need (the labels unit, server and
+# render): the test programs and the tools their tests run, not the
+# benchmarks or the load program. A test program added above goes here too.
+add_custom_target(sanitizer_tests)
+add_dependencies(sanitizer_tests sim_tests io_tests scene_tests cli_tests server_tests picture_tests render_tests
+                 render_service_tests usv-sim usv-server usv-snapshot)
