@@ -90,7 +90,8 @@ void BM_SampleLibrary(benchmark::State& state) {
   for (auto _ : state) {
     auto sim = std::make_unique<usv::Simulation>(p);  // on the heap, as the server holds it
     for (long long k = 0; k < kSamples; ++k) sim->step();
-    benchmark::DoNotOptimize(sim->sample().psi);
+    double psi = sim->sample().psi;  // a copy: Benchmark 1.9 deprecates the const-reference form
+    benchmark::DoNotOptimize(psi);
     benchmark::DoNotOptimize(sim->metrics().executions_q_tau);
   }
   state.SetItemsProcessed(state.iterations() * kSamples);
@@ -112,7 +113,8 @@ void BM_SampleLibraryLink(benchmark::State& state) {
   for (auto _ : state) {
     auto sim = std::make_unique<usv::Simulation>(p);
     for (long long k = 0; k < kSamples; ++k) sim->step();
-    benchmark::DoNotOptimize(sim->sample().psi);
+    double psi = sim->sample().psi;  // a copy: Benchmark 1.9 deprecates the const-reference form
+    benchmark::DoNotOptimize(psi);
     benchmark::DoNotOptimize(sim->metrics().link_channels[2].not_sent_budget);
   }
   if (usv::Simulation(p).status() != usv::RunStatus::kRunning) state.SkipWithError("the link's setting diverged");
@@ -130,8 +132,10 @@ void BM_SampleLockstep(benchmark::State& state) {
   for (auto _ : state) {
     auto run = std::make_unique<usv::Lockstep>(p, o);
     for (long long k = 0; k < kSamples; ++k) run->step();
-    benchmark::DoNotOptimize(run->main().sample().psi);
-    benchmark::DoNotOptimize(run->comparison()->sample().psi);
+    double psi = run->main().sample().psi;  // a copy: Benchmark 1.9 deprecates the const-reference form
+    benchmark::DoNotOptimize(psi);
+    double cmp_psi = run->comparison()->sample().psi;
+    benchmark::DoNotOptimize(cmp_psi);
     benchmark::DoNotOptimize(run->comparison()->metrics().executions_q_tau);
   }
   state.SetItemsProcessed(state.iterations() * kSamples);
@@ -150,7 +154,8 @@ void BM_SnapshotAndRestore(benchmark::State& state) {
     const std::vector<std::uint8_t> snap = sim.snapshot();
     bytes = snap.size();
     auto restored = usv::Simulation::restore(snap);
-    benchmark::DoNotOptimize(restored->sample().psi);
+    double psi = restored->sample().psi;  // a copy: Benchmark 1.9 deprecates the const-reference form
+    benchmark::DoNotOptimize(psi);
   }
   state.counters["bytes"] = static_cast<double>(bytes);
 }

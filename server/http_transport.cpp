@@ -1,3 +1,7 @@
+// GCC 12 to 14 warn -Wmaybe-uninitialized inside libstdc++'s own regex
+// compiler wherever a std::regex is built with optimization (GCC bug 105616,
+// a false positive): off for this file, the only one that builds regexes.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include "server/http_transport.hpp"
 
 #include "server/sockets.hpp"
