@@ -21,25 +21,31 @@ class SnapshotWriter {
   template <class T>
   void raw(T& v) {
     static_assert(std::is_trivially_copyable_v<T>);
-    const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
-    bytes_.insert(bytes_.end(), p, p + sizeof(T));
+    append(&v, sizeof(T));
   }
   template <class T>
   void vec(std::vector<T>& v) {
     static_assert(std::is_trivially_copyable_v<T>);
     std::uint64_t n = v.size();
     raw(n);
-    const auto* p = reinterpret_cast<const std::uint8_t*>(v.data());
-    bytes_.insert(bytes_.end(), p, p + n * sizeof(T));
+    append(v.data(), n * sizeof(T));
   }
   void str(std::string& s) {
     std::uint64_t n = s.size();
     raw(n);
-    bytes_.insert(bytes_.end(), s.begin(), s.end());
+    append(s.data(), s.size());
   }
   std::vector<std::uint8_t> take() { return std::move(bytes_); }
 
  private:
+  // Grown, then copied into (GCC 12 at -O1 took vector::insert of the first
+  // bytes for an overflow, -Wstringop-overflow).
+  void append(const void* p, std::size_t n) {
+    if (n == 0) return;
+    const std::size_t at = bytes_.size();
+    bytes_.resize(at + n);
+    std::memcpy(bytes_.data() + at, p, n);
+  }
   std::vector<std::uint8_t> bytes_;
 };
 
