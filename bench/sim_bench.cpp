@@ -13,6 +13,10 @@
 
 namespace {
 
+// A result kept from the optimizer, by value: Benchmark 1.9 (Debian 13)
+// deprecates DoNotOptimize on a const reference, which an accessor gives.
+void keep(double v) { benchmark::DoNotOptimize(v); }
+
 // The same sampled-data loop as sim/ (plant, quantizers, DSC filter, ESO,
 // control law, and the auxiliary design on true states), written out once in
 // scalars with no metrics and no Sample record. Returns psi at the end.
@@ -90,8 +94,7 @@ void BM_SampleLibrary(benchmark::State& state) {
   for (auto _ : state) {
     auto sim = std::make_unique<usv::Simulation>(p);  // on the heap, as the server holds it
     for (long long k = 0; k < kSamples; ++k) sim->step();
-    double psi = sim->sample().psi;  // a copy: Benchmark 1.9 deprecates the const-reference form
-    benchmark::DoNotOptimize(psi);
+    keep(sim->sample().psi);
     benchmark::DoNotOptimize(sim->metrics().executions_q_tau);
   }
   state.SetItemsProcessed(state.iterations() * kSamples);
@@ -113,8 +116,7 @@ void BM_SampleLibraryLink(benchmark::State& state) {
   for (auto _ : state) {
     auto sim = std::make_unique<usv::Simulation>(p);
     for (long long k = 0; k < kSamples; ++k) sim->step();
-    double psi = sim->sample().psi;  // a copy: Benchmark 1.9 deprecates the const-reference form
-    benchmark::DoNotOptimize(psi);
+    keep(sim->sample().psi);
     benchmark::DoNotOptimize(sim->metrics().link_channels[2].not_sent_budget);
   }
   if (usv::Simulation(p).status() != usv::RunStatus::kRunning) state.SkipWithError("the link's setting diverged");
@@ -132,10 +134,8 @@ void BM_SampleLockstep(benchmark::State& state) {
   for (auto _ : state) {
     auto run = std::make_unique<usv::Lockstep>(p, o);
     for (long long k = 0; k < kSamples; ++k) run->step();
-    double psi = run->main().sample().psi;  // a copy: Benchmark 1.9 deprecates the const-reference form
-    benchmark::DoNotOptimize(psi);
-    double cmp_psi = run->comparison()->sample().psi;
-    benchmark::DoNotOptimize(cmp_psi);
+    keep(run->main().sample().psi);
+    keep(run->comparison()->sample().psi);
     benchmark::DoNotOptimize(run->comparison()->metrics().executions_q_tau);
   }
   state.SetItemsProcessed(state.iterations() * kSamples);
@@ -154,8 +154,7 @@ void BM_SnapshotAndRestore(benchmark::State& state) {
     const std::vector<std::uint8_t> snap = sim.snapshot();
     bytes = snap.size();
     auto restored = usv::Simulation::restore(snap);
-    double psi = restored->sample().psi;  // a copy: Benchmark 1.9 deprecates the const-reference form
-    benchmark::DoNotOptimize(psi);
+    keep(restored->sample().psi);
   }
   state.counters["bytes"] = static_cast<double>(bytes);
 }

@@ -100,9 +100,7 @@ TEST(HttpServerTest, AStreamCarriesTheReceiversValuesWhileTheLinkIsOn) {
   // needs twelve samples for six such pairs).
   ASSERT_TRUE(reader.wait_for([](const json& e) {
     const json& k = e["samples"]["k"];
-    if (k.size() < 12) return false;
-    const long long first = k.front().get<long long>();
-    return k.back().get<long long>() - first == static_cast<long long>(k.size()) - 1;
+    return k.size() >= 12 && k.back().get<long long>() - k.front().get<long long>() == static_cast<long long>(k.size()) - 1;
   }, 10000ms, &ev));
   const json& smp = ev.data["samples"];
   EXPECT_EQ(smp.size(), kStreamColumnCount + 1 + kLinkColumns.size());
