@@ -134,6 +134,8 @@ inline double LinkChannel::step(long long k, double q, int message_bits, double 
     tokens_ = std::min(depth_, tokens_ + s_.budget * dt);
   }
   if (q != last_sent_) {
+    // Two calls of the inline send, one a path: with one call and the
+    // bucket tested twice the loop ran 5.6% more instructions (callgrind).
     if (!bucket) {
       send(k, q, message_bits);
     } else if (tokens_ < message_bits) {
